@@ -192,8 +192,13 @@ wait_idle() {
         case "$state" in
             # An appended '*' would mean "not responding": keep waiting then.
             idle | mixed | allocated | completing)
-                log "node $host is $state after $((SECONDS - start)) s"
-                return 0
+                # sinfo may still show the state saved by a previous slurmctld:
+                # prove that slurmd really runs a job step before saying yes.
+                if timeout 30 srun --quiet --nodes=1 --ntasks=1 --mem=16 --time=1 true \
+                    >/dev/null 2>&1; then
+                    log "node $host is $state and runs jobs after $((SECONDS - start)) s"
+                    return 0
+                fi
                 ;;
             drain* | down*)
                 # A node left down by an earlier run: ask slurmctld to resume it.

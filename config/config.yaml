@@ -1,0 +1,98 @@
+# swarmscale: the paper study (Aguzzi et al., AI 2025, 6(11):282).
+# Defaults are the paper's Table 2; every choice the paper leaves open is in
+# docs/DEVIATIONS.md. Validated by workflow/schemas/config.schema.yaml.
+
+study:
+  tasks: [go_to_position, obstacle_avoidance]  # the two VMAS tasks of Section 5.1
+  seeds: [0, 1, 2, 3, 4, 5, 6, 7]               # training seeds (paper: 8 seeds, Fig. 5)
+  variants: [dgql]                              # main variants: trained with every seed, evaluated at every N
+  baselines: [random, greedy]                   # non-learned policies on the same evaluation episodes
+
+env:                       # physics and episode settings shared by both tasks
+  max_steps: 100           # steps per episode (paper: at most 100)
+  agent_radius: 0.05       # agent disc radius in m (VMAS default; paper: unstated)
+  dt: 0.1                  # simulation step in s (VMAS default)
+  drag: 0.25               # linear drag (VMAS default)
+  u_range: 1.0             # force per axis of a discrete action (VMAS default)
+  contact_margin: 0.01     # distance in m within which bodies count as touching (our choice)
+
+tasks:
+  go_to_position:
+    goal: [-0.8, 0.8]          # goal g in m (paper Table 2 (0.8, 0.8), signs from the authors' code)
+    spawn_center: [0.9, -0.9]  # mean start centre in m (authors' code: (1.5,-1.5) + (-0.6, 0.6))
+    spawn_std: 0.4             # std of the start-centre noise in m (paper: N(0.6, 0.4^2))
+    spacing: 0.15              # start-grid spacing in m (authors' code)
+  obstacle_avoidance:
+    goal: [-0.8, 0.8]          # goal g in m (paper Table 2)
+    spawn_center: [0.6, -0.6]  # mean start centre in m (authors' code)
+    spawn_std: 0.1             # std of the start-centre noise in m (authors' code, test time)
+    spacing: 0.15              # start-grid spacing in m (authors' code)
+    obstacle_center: [-0.1, 0.1]  # obstacle centre o in m (paper Table 2 (0.1, 0.1))
+    obstacle_radius: 0.2       # obstacle radius R in m (paper Table 2)
+    alpha: 2.5                 # obstacle penalty weight of Eq. (17) (paper: 2.5)
+    d_thresh: 0.3              # penalty threshold of Eq. (17), centre distance in m (R + agent radius + 0.05)
+
+model:                     # graph Q-network (Section 5.2)
+  aggregator: gat          # message-passing layer: gat | gcn | sage | mean | max | sum | none (paper: GAT)
+  hidden: 32               # embedding width d (paper: 32)
+  layers: 1                # message-passing layers K (paper: 1)
+  dropout: 0.1             # dropout after each message-passing layer (paper: 0.1)
+  head_hidden: 32          # width of the MLP head's hidden layers (paper: 32)
+  head_layers: 2           # hidden layers of the MLP head (paper: 2, ReLU)
+  activation: relu         # non-linearity after message passing (paper: unstated)
+  self_loops: true         # a node also sees its own embedding (paper: unstated)
+  k: 5                     # neighbours per agent, k-NN recomputed every step (paper: 5)
+  n_obs: 6                 # observation [x, y, vx, vy, gx, gy] (paper)
+  n_actions: 9             # discrete translations (paper: 9)
+
+train:                     # DGQL, Algorithm 1
+  episodes: 1000           # training episodes (paper: 1000)
+  n_agents: 10             # training swarm size N_train (paper: 10)
+  n_agents_range: null     # scale-aware training: [lo, hi] drawn per episode batch (paper: off)
+  num_envs: 10             # episodes collected in parallel; totals unchanged (1 = paper's serial loop)
+  lr: 0.001                # Adam learning rate (paper: 1e-3)
+  buffer_capacity: 1000000 # replay capacity in swarm transitions (paper: 1e6)
+  batch_size: 32           # transitions per gradient step (paper: 32)
+  gamma: 0.99              # discount (paper: 0.99)
+  target_update: 200       # hard target update every C gradient steps (paper: 200)
+  eps_start: 1.0           # epsilon_0 (paper: 1)
+  eps_min: 0.01            # epsilon_min (paper: 0.01)
+  eps_decay: 0.001         # lambda in epsilon = max(eps_min, eps_start exp(-lambda episode)) (paper: 1e-3)
+  exploration: per_agent   # epsilon draw per agent (paper) or joint for the swarm
+  reward: individual       # per-agent reward Eq. (16)/(17) (paper) or shared swarm sum
+  grad_clip: null          # gradient-norm clip (paper: none)
+  learning_starts: 32      # transitions before the first gradient step (one batch)
+  updates_per_step: 1      # gradient steps per collected environment step (paper: 1)
+  validate_every: 10       # greedy validation every this many episodes (paper: unstated)
+  validation_episodes: 8   # validation episodes per round, fixed seeds (paper: unstated)
+  validation_seed: 900000  # base seed of validation start states
+  backend: dense           # learning-step implementation: pyg (reference) or dense (tested equal, faster)
+  compile: false           # torch.compile the dense gradient step
+
+evaluate:                  # zero-shot evaluation (Section 5.2)
+  n_agents: [10, 15, 16, 17, 18, 19, 20, 21, 22, 23, 24, 25, 26, 27, 28, 29, 30]  # N_train and 15..30
+  episodes: 32             # greedy episodes per (task, variant, seed, N), one VMAS batch
+  seed: 1000000            # base seed: same start states for every policy at a (task, N, episode)
+  goal_radius: 0.1         # 'arrived' radius around the goal in m
+  distance_threshold: 0.2  # mean goal distance defining time_to_threshold, in m
+  record_episodes: 4       # episodes per job copied to positions.parquet (figures)
+
+variants:                  # name -> overrides of model/train keys; dgql is the paper policy
+  dgql: {}
+
+ablations:
+  seeds: [0, 1, 2]         # training seeds of ablation variants
+  groups: {}               # group name -> list of variants compared with dgql
+
+bench:                     # Fig. 1 cost microbenchmarks (Section 4.3); filled in by the bench stage
+  n_agents: [10, 100, 1000, 10000, 100000]
+  hidden: [8, 16, 32, 64, 128, 256]
+  k: [1, 2, 4, 8, 16, 32]
+  layers: [1, 2, 3]
+
+report:                    # statistics and figures
+  seed: 20251101           # bootstrap seed: the report is bit-identical on rerun
+  n_boot: 2000             # bootstrap resamples
+  kde_sizes: [15, 20, 25, 29]        # swarm sizes of Fig. 6 (paper)
+  trajectory_sizes: [15, 20, 26, 29] # swarm sizes of Fig. 7 (paper)
+  claims: config/claims.yaml         # the paper's claims as statistical tests

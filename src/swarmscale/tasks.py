@@ -1,0 +1,201 @@
+"""The paper's two swarm tasks as VMAS scenarios (Section 5.1).
+
+* **Go-to-Position**: every agent is rewarded ``r_i = -||p_i - g||`` (Eq. 16).
+* **Obstacle Avoidance**: the same plus a penalty near a solid circular obstacle,
+  ``r_i = -||p_i - g|| - alpha * max(0, d_thresh - ||p_i - o||)`` (Eq. 17).
+
+Both are vectorised over ``num_envs`` (VMAS's batch dimension), take the swarm
+size ``n_agents`` and a :class:`~swarmscale.config.TaskConfig`, observe
+``[x, y, vx, vy, gx, gy]`` per agent and act with VMAS's native discrete
+actions over ``nvec = [3, 3]``: flat action ``a`` is the force
+``(f(a // 3), f(a % 3)) * u_range`` with ``f(0) = 0, f(1) = -1, f(2) = +1``.
+
+Start states are drawn from a per-environment :class:`torch.Generator` seeded
+by :attr:`SwarmScenario.episode_seeds`, never from the global RNG, so episode
+``e`` starts from the same state for every policy that is given the same seed.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+import torch
+from torch import Tensor
+from vmas.simulator.core import Agent, Landmark, Sphere, World
+from vmas.simulator.scenario import BaseScenario
+from vmas.simulator.utils import Color
+
+from swarmscale.config import TaskConfig
+
+_F = (0.0, -1.0, 1.0)
+ACTION_FORCES = torch.tensor([[_F[a // 3], _F[a % 3]] for a in range(9)], dtype=torch.float32)
+"""Force direction of each of the 9 discrete actions, shape (9, 2) (times ``u_range``)."""
+
+
+def grid_offsets(n_agents: int, spacing: float) -> Tensor:
+    """Offsets of a square start grid centred on the origin.
+
+    ``ceil(sqrt(N))`` columns, filled row by row, centred on the grid's own
+    bounding box.
+
+    Shapes:
+        output: (n_agents, 2)
+    """
+    cols = math.ceil(math.sqrt(n_agents))
+    rows = math.ceil(n_agents / cols)
+    idx = torch.arange(n_agents)
+    col = (idx % cols).float() - (cols - 1) / 2
+    row = (idx // cols).float() - (rows - 1) / 2
+    return torch.stack([col, row], dim=-1) * spacing
+
+
+def goal_distance(pos: Tensor, goal: Tensor) -> Tensor:
+    """Euclidean distance of each agent to the goal.
+
+    Shapes:
+        pos: (..., N, 2), goal: (2,) -> (..., N)
+    """
+    return torch.linalg.vector_norm(pos - goal, dim=-1)
+
+
+def task_reward(pos: Tensor, task: TaskConfig) -> Tensor:
+    """Per-agent reward of Eq. (16) or Eq. (17).
+
+    Shapes:
+        pos: (..., N, 2) -> (..., N)
+    """
+    goal = torch.tensor(task.goal, dtype=pos.dtype, device=pos.device)
+    reward = -goal_distance(pos, goal)
+    if task.has_obstacle:
+        center = torch.tensor(task.obstacle_center, dtype=pos.dtype, device=pos.device)
+        d_obs = torch.linalg.vector_norm(pos - center, dim=-1)
+        reward = reward - task.alpha * torch.clamp(task.d_thresh - d_obs, min=0.0)
+    return reward
+
+
+def obstacle_collisions(pos: Tensor, center: Sequence[float], radius: float) -> Tensor:
+    """Count the pairs (i, t) with ``||p_i^t - o|| <= radius`` (Section 5.2).
+
+    With ``radius = R`` this is the paper's count; with ``R + agent radius +
+    margin`` it counts physical contacts with the solid obstacle.
+
+    Shapes:
+        pos: (T, ..., N, 2) -> (...) integer counts over time and agents
+    """
+    c = torch.as_tensor(center, dtype=pos.dtype, device=pos.device)
+    inside = torch.linalg.vector_norm(pos - c, dim=-1) <= radius
+    return inside.sum(dim=(0, -1))
+
+
+class SwarmScenario(BaseScenario):
+    """Go-to-Position, or Obstacle Avoidance when the task has an obstacle.
+
+    Keyword arguments of :meth:`make_world` (all required, leftovers raise):
+    ``task`` (:class:`TaskConfig`) and ``n_agents`` (int >= 1).
+    """
+
+    def make_world(self, batch_dim: int, device: torch.device, **kwargs) -> World:
+        """Create agents, the goal marker and (if any) the solid obstacle."""
+        task = kwargs.pop("task")
+        n_agents = int(kwargs.pop("n_agents"))
+        if kwargs:
+            raise TypeError(f"SwarmScenario: unexpected keyword arguments {sorted(kwargs)}")
+        if not isinstance(task, TaskConfig):
+            raise TypeError(f"SwarmScenario: task must be a TaskConfig, got {type(task)}")
+        if n_agents < 1:
+            raise ValueError(f"SwarmScenario: n_agents must be >= 1, got {n_agents}")
+        self.task = task
+        self.n_agents = n_agents
+        self.episode_seeds: list[int] | None = None
+        self._fallback = torch.Generator().manual_seed(0)
+        world = World(batch_dim, device, dt=task.dt, drag=task.drag)
+        for i in range(n_agents):
+            world.add_agent(
+                Agent(
+                    name=f"agent_{i}",
+                    shape=Sphere(task.agent_radius),
+                    collide=True,
+                    u_range=task.u_range,
+                    discrete_action_nvec=[3, 3],
+                    color=Color.GREEN,
+                )
+            )
+        self.goal = Landmark("goal", collide=False, shape=Sphere(0.03), color=Color.BLACK)
+        world.add_landmark(self.goal)
+        self.obstacle = None
+        if task.has_obstacle:
+            self.obstacle = Landmark(
+                "obstacle", collide=True, movable=False,
+                shape=Sphere(task.obstacle_radius), color=Color.RED,
+            )
+            world.add_landmark(self.obstacle)
+        self.goal_pos = torch.tensor(task.goal, dtype=torch.float32, device=device)
+        self.offsets = grid_offsets(n_agents, task.spacing).to(device)
+        self.spawn_center = torch.tensor(task.spawn_center, dtype=torch.float32, device=device)
+        self._reward_cache: Tensor | None = None
+        return world
+
+    def spawn_centres(self, env_indices: Sequence[int]) -> Tensor:
+        """Start centre of each environment, from its episode seed.
+
+        Shapes:
+            output: (len(env_indices), 2)
+        """
+        out = []
+        for i in env_indices:
+            if self.episode_seeds is not None:
+                gen = torch.Generator().manual_seed(int(self.episode_seeds[i]))
+            else:
+                gen = self._fallback
+            noise = torch.randn(2, generator=gen) * self.task.spawn_std
+            out.append(self.spawn_center.cpu() + noise)
+        return torch.stack(out).to(self.world.device)
+
+    def reset_world_at(self, env_index: int | None = None) -> None:
+        """Place the swarm on its grid around a seeded random centre; zero velocities."""
+        envs = range(self.world.batch_dim) if env_index is None else [env_index]
+        centres = self.spawn_centres(list(envs))  # (E, 2)
+        for j, agent in enumerate(self.world.agents):
+            pos = centres + self.offsets[j]
+            if env_index is None:
+                agent.set_pos(pos, batch_index=None)
+                agent.set_vel(torch.zeros_like(pos), batch_index=None)
+            else:
+                agent.set_pos(pos[0], batch_index=env_index)
+                agent.set_vel(torch.zeros(2, device=pos.device), batch_index=env_index)
+        goal = self.goal_pos.expand(len(envs), 2)
+        self.goal.set_pos(goal if env_index is None else goal[0], batch_index=env_index)
+        if self.obstacle is not None:
+            c = torch.tensor(self.task.obstacle_center, device=self.world.device)
+            c = c.expand(len(envs), 2)
+            self.obstacle.set_pos(c if env_index is None else c[0], batch_index=env_index)
+        self._reward_cache = None
+
+    def positions(self) -> Tensor:
+        """All agent positions.
+
+        Shapes:
+            output: (batch_dim, N, 2)
+        """
+        return torch.stack([a.state.pos for a in self.world.agents], dim=1)
+
+    def observation(self, agent: Agent) -> Tensor:
+        """``[x, y, vx, vy, gx, gy]`` of one agent, shape (batch_dim, 6)."""
+        goal = self.goal_pos.expand(agent.state.pos.shape[0], 2)
+        return torch.cat([agent.state.pos, agent.state.vel, goal], dim=-1)
+
+    def reward(self, agent: Agent) -> Tensor:
+        """Eq. (16)/(17) for one agent, shape (batch_dim,); computed once per step for all."""
+        idx = int(agent.name.rsplit("_", 1)[1])
+        if idx == 0 or self._reward_cache is None:
+            self._reward_cache = task_reward(self.positions(), self.task)
+        return self._reward_cache[:, idx]
+
+    def done(self) -> Tensor:
+        """Episodes only time out (``max_steps``); never terminal."""
+        return torch.zeros(self.world.batch_dim, dtype=torch.bool, device=self.world.device)
+
+    def info(self, agent: Agent) -> dict:
+        """No per-step info (metrics are computed from positions)."""
+        return {}

@@ -1,0 +1,54 @@
+# Shared Python of the rules: config validation, wildcard constraints and
+# named target-list helpers. Logic lives in src/swarmscale; this file only
+# wires the validated config into paths.
+
+from snakemake.utils import validate
+
+from swarmscale.config import BASELINES, ConfigError, StudyConfig, validate_config
+
+# 1. JSON Schema (snakemake's own report on errors), 2. the dataclasses.
+validate(config, "../schemas/config.schema.yaml")
+try:
+    STUDY: StudyConfig = validate_config(config)
+except ConfigError as err:
+    raise ValueError(f"config: {err}") from None
+
+RESULTS = "results"
+
+wildcard_constraints:
+    task="|".join(STUDY.tasks),
+    variant=r"[A-Za-z0-9_]+",
+    seed=r"\d+",
+    n=r"\d+",
+
+
+def train_dir(task, variant, seed):
+    """Directory of one training job's outputs."""
+    return f"{RESULTS}/train/task={task}/variant={variant}/seed={seed}"
+
+
+def eval_dir(task, variant, seed, n):
+    """Directory of one evaluation job's outputs."""
+    return f"{RESULTS}/eval/task={task}/variant={variant}/seed={seed}/n={n}"
+
+
+def train_targets(name="curve.parquet"):
+    """The file `name` of every training job, in a fixed order."""
+    return [f"{train_dir(t, v, s)}/{name}" for t, v, s in STUDY.train_jobs()]
+
+
+def eval_targets(name="episodes.parquet"):
+    """The file `name` of every evaluation job (learned variants and baselines)."""
+    return [f"{eval_dir(t, v, s, n)}/{name}" for t, v, s, n in STUDY.eval_jobs()]
+
+
+def is_baseline(variant):
+    """Whether a variant name is a non-learned baseline (no checkpoint)."""
+    return variant in BASELINES
+
+
+def policy_input(wildcards):
+    """The checkpoint an evaluation job reads; none for baselines."""
+    if is_baseline(wildcards.variant):
+        return []
+    return f"{train_dir(wildcards.task, wildcards.variant, wildcards.seed)}/policy.pt"

@@ -1,0 +1,1 @@
+../../src/swarmscale/schemas/config.schema.yaml
