@@ -1,0 +1,107 @@
+"""Tiny synthetic tables with the swarmscale column contract (shared by the report tests)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+
+TASKS = ("go_to_position", "obstacle_avoidance")
+SIZES = (10, 15, 18, 20, 22, 25, 29)
+
+
+def _identity(task, variant, seed):
+    return dict(task=task, variant=variant, seed=np.int64(seed), k=5, layers=1,
+                aggregator="gat", n_train=10)
+
+
+def eval_table(seeds=(0, 1, 2, 3), sizes=SIZES, episodes=12, trend=True, variants=None,
+               rng_seed=0):
+    """One row per evaluation episode; dgql degrades with N (accelerating beyond 20) if trend."""
+    rng = np.random.default_rng(rng_seed)
+    variants = variants or {"dgql": seeds, "random": (0,), "greedy": (0,)}
+    rows = []
+    for task in TASKS:
+        obst = task == "obstacle_avoidance"
+        for variant, vseeds in variants.items():
+            for seed in vseeds:
+                offset = rng.normal(0, 0.01)
+                for n in sizes:
+                    for ep in range(episodes):
+                        init = 1.5 + 0.05 * np.sin(ep)
+                        if variant == "random":
+                            term = 1.6 + rng.normal(0, 0.05)
+                        elif variant == "greedy":
+                            term = 0.6 + rng.normal(0, 0.02)
+                        elif trend:
+                            term = (0.1 + 0.01 * (n - 10) + 0.03 * max(0, n - 20) + offset
+                                    + rng.normal(0, 0.005))
+                        else:
+                            term = 0.3 + offset + rng.normal(0, 0.02)
+                        rows.append(dict(
+                            **_identity(task, variant, seed), n_agents=n, episode=ep,
+                            episode_seed=1_000_000 + 1000 * n + ep,
+                            terminal_distance=term, initial_distance=init,
+                            **{"return": -term * n * 100},
+                            obstacle_collisions=0.0 if obst else np.nan,
+                            obstacle_contacts=float(rng.poisson(0.1)) if obst else np.nan,
+                            frac_in_goal=0.5, time_to_threshold=40.0, path_length=1.5,
+                            agent_contacts=3, min_separation=0.1,
+                            mean_min_obstacle_distance=(0.3 + 0.01 * n + rng.normal(0, 0.005))
+                            if obst else np.nan,
+                            dispersion=0.05 * np.sqrt(n) * (1 + 0.02 * n) + rng.normal(0, 0.002),
+                        ))
+    return pd.DataFrame(rows)
+
+
+def train_table(seeds=(0, 1, 2, 3), episodes=200, onset=(60, 120), rng_seed=1):
+    """One row per training episode; the return rises as a sigmoid centred on ``onset[task]``."""
+    rng = np.random.default_rng(rng_seed)
+    rows = []
+    for task, centre in zip(TASKS, onset, strict=True):
+        for seed in seeds:
+            for ep in range(episodes):
+                ret = -100 + 80 / (1 + np.exp(-(ep - centre) / 5)) + rng.normal(0, 2)
+                rows.append(dict(**_identity(task, "dgql", seed), episode=ep,
+                                 collective_return=ret,
+                                 td_loss=np.nan if ep == 0 else 1 / (1 + ep) + rng.normal(0, 1e-3),
+                                 epsilon=max(0.01, np.exp(-1e-3 * ep)), env_steps=100 * (ep + 1),
+                                 grad_steps=100 * ep, wall_seconds=0.1 * ep,
+                                 val_return=np.nan if ep % 10 else ret))
+    return pd.DataFrame(rows)
+
+
+def positions_table(sizes=(15, 20, 25, 29, 26), steps=20, episodes=2, rng_seed=2):
+    """Agent positions of dgql for a few episodes, moving from the start area to the goal."""
+    rng = np.random.default_rng(rng_seed)
+    rows = []
+    for task in TASKS:
+        for n in sizes:
+            for ep in range(episodes):
+                start = np.array([0.6, -0.6]) + rng.normal(0, 0.1, size=(n, 2))
+                for t in range(steps):
+                    frac = t / (steps - 1)
+                    pos = start * (1 - frac) + np.array([-0.8, 0.8]) * frac
+                    pos = pos + rng.normal(0, 0.02, size=pos.shape)
+                    for a in range(n):
+                        rows.append(dict(task=task, variant="dgql", seed=np.int64(0),
+                                         n_agents=n, episode=ep, step=t, agent=a,
+                                         x=np.float32(pos[a, 0]), y=np.float32(pos[a, 1])))
+    return pd.DataFrame(rows)
+
+
+def bench_table():
+    """Cost benchmark rows: N sweep, d sweep and k sweep on one device, both paths."""
+    rows = []
+    grid = ([(n, 32, 5) for n in (10, 20, 40, 80)] + [(20, d, 5) for d in (16, 64, 128)]
+            + [(20, 32, k) for k in (3, 8, 10)])
+    for path in ("centralised", "decentralised"):
+        for n, d, k in grid:
+            e = n * k
+            theory = 1 * (n * d * d + e * d)
+            med = 1e-5 + 2e-9 * theory * (1.5 if path == "decentralised" else 1.0)
+            rows.append(dict(path=path, device="cpu", n_agents=n, hidden=d, k=k, layers=1,
+                             aggregator="gat", median_s=med, iqr_s=med * 0.1,
+                             per_agent_s=med / n, n_edges=e, theory_cost=float(theory),
+                             messages_per_agent=k, bytes_per_agent=4 * k * d,
+                             fit_a=2e-9, fit_b=1e-5, fit_r2=0.99))
+    return pd.DataFrame(rows)
