@@ -77,18 +77,43 @@ evaluate:                  # zero-shot evaluation (Section 5.2)
   distance_threshold: 0.2  # mean goal distance defining time_to_threshold, in m
   record_episodes: 4       # episodes per job copied to positions.parquet (figures)
 
-variants:                  # name -> overrides of model/train keys; dgql is the paper policy
-  dgql: {}
+variants:                  # name -> flat overrides of model/train keys (docs/ABLATIONS in README)
+  dgql: {}                 # the paper policy: Table 2 as above
+  k1: {k: 1}               # neighbours per agent (Insight 5)
+  k3: {k: 3}               # neighbours per agent
+  k8: {k: 8}               # neighbours per agent
+  layers2: {layers: 2}     # message-passing rounds K = 2 (Insight 5: receptive field)
+  layers3: {layers: 3}     # message-passing rounds K = 3
+  gcn: {aggregator: gcn}   # aggregator ablation (Section 7: GCN)
+  sage: {aggregator: sage} # aggregator ablation (Section 7: GraphSAGE)
+  mean: {aggregator: mean} # plain mean message passing
+  max: {aggregator: max}   # plain max message passing
+  sum: {aggregator: sum}   # plain sum message passing
+  mlp: {aggregator: none}  # no message passing: each agent sees only its own observation
+  scale_aware: {n_agents_range: [5, 15]}  # Section 6.1: training N drawn per episode batch
+  authors_code:            # settings of the authors' earlier public code (DESIGN.md)
+    reward: shared         # every agent learns from the swarm's summed reward
+    exploration: joint     # one epsilon draw for the whole swarm
+    eps_start: 0.99        # epsilon = max(0.05, 0.99 exp(-0.01 episode))
+    eps_min: 0.05          # epsilon floor of that code
+    eps_decay: 0.01        # epsilon decay of that code
+    grad_clip: 1.0         # gradient-norm clipping of that code
 
 ablations:
-  seeds: [0, 1, 2]         # training seeds of ablation variants
-  groups: {}               # group name -> list of variants compared with dgql
+  seeds: [0, 1, 2]         # training seeds of ablation variants (dgql reuses its main seeds)
+  groups:                  # group name -> variants compared in that group's report section
+    neighbours: [k1, k3, dgql, k8]                     # k
+    layers: [dgql, layers2, layers3]                   # K
+    aggregator: [dgql, gcn, sage, mean, max, sum]      # message-passing layer
+    communication: [dgql, mlp]                         # does message passing earn its cost?
+    scale: [dgql, scale_aware]                         # scale-aware training
+    protocol: [dgql, authors_code]                     # paper settings vs the authors' code
 
 bench:                     # Fig. 1 cost microbenchmarks (Section 4.3); filled in by the bench stage
-  n_agents: [10, 100, 1000, 10000, 100000]
-  hidden: [8, 16, 32, 64, 128, 256]
-  k: [1, 2, 4, 8, 16, 32]
-  layers: [1, 2, 3]
+  n_agents: [10, 100, 1000, 10000, 100000]   # swarm sizes N of the cost sweep
+  hidden: [8, 16, 32, 64, 128, 256]          # embedding widths d
+  k: [1, 2, 4, 8, 16, 32]                    # neighbours k
+  layers: [1, 2, 3]                          # message-passing layers K
 
 report:                    # statistics and figures
   seed: 20251101           # bootstrap seed: the report is bit-identical on rerun

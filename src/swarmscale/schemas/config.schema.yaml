@@ -347,77 +347,77 @@ properties:
     propertyNames:
       pattern: ^[A-Za-z0-9_]+$
     additionalProperties:
-      anyOf:
-      - type: 'null'
-      - type: object
-        additionalProperties: false
-        properties:
-          aggregator:
-            $ref: '#/properties/model/properties/aggregator'
-          hidden:
-            $ref: '#/properties/model/properties/hidden'
-          layers:
-            $ref: '#/properties/model/properties/layers'
-          dropout:
-            $ref: '#/properties/model/properties/dropout'
-          head_hidden:
-            $ref: '#/properties/model/properties/head_hidden'
-          head_layers:
-            $ref: '#/properties/model/properties/head_layers'
-          activation:
-            $ref: '#/properties/model/properties/activation'
-          self_loops:
-            $ref: '#/properties/model/properties/self_loops'
-          k:
-            $ref: '#/properties/model/properties/k'
-          n_obs:
-            $ref: '#/properties/model/properties/n_obs'
-          n_actions:
-            $ref: '#/properties/model/properties/n_actions'
-          episodes:
-            $ref: '#/properties/train/properties/episodes'
-          n_agents:
-            $ref: '#/properties/train/properties/n_agents'
-          n_agents_range:
-            $ref: '#/properties/train/properties/n_agents_range'
-          num_envs:
-            $ref: '#/properties/train/properties/num_envs'
-          lr:
-            $ref: '#/properties/train/properties/lr'
-          buffer_capacity:
-            $ref: '#/properties/train/properties/buffer_capacity'
-          batch_size:
-            $ref: '#/properties/train/properties/batch_size'
-          gamma:
-            $ref: '#/properties/train/properties/gamma'
-          target_update:
-            $ref: '#/properties/train/properties/target_update'
-          eps_start:
-            $ref: '#/properties/train/properties/eps_start'
-          eps_min:
-            $ref: '#/properties/train/properties/eps_min'
-          eps_decay:
-            $ref: '#/properties/train/properties/eps_decay'
-          exploration:
-            $ref: '#/properties/train/properties/exploration'
-          reward:
-            $ref: '#/properties/train/properties/reward'
-          grad_clip:
-            $ref: '#/properties/train/properties/grad_clip'
-          learning_starts:
-            $ref: '#/properties/train/properties/learning_starts'
-          updates_per_step:
-            $ref: '#/properties/train/properties/updates_per_step'
-          validate_every:
-            $ref: '#/properties/train/properties/validate_every'
-          validation_episodes:
-            $ref: '#/properties/train/properties/validation_episodes'
-          validation_seed:
-            $ref: '#/properties/train/properties/validation_seed'
-          backend:
-            $ref: '#/properties/train/properties/backend'
-          compile:
-            $ref: '#/properties/train/properties/compile'
+      type:
+      - object
+      - 'null'
+      additionalProperties: false
+      properties:
+        aggregator:
+          $ref: '#/properties/model/properties/aggregator'
+        hidden:
+          $ref: '#/properties/model/properties/hidden'
+        layers:
+          $ref: '#/properties/model/properties/layers'
+        dropout:
+          $ref: '#/properties/model/properties/dropout'
+        head_hidden:
+          $ref: '#/properties/model/properties/head_hidden'
+        head_layers:
+          $ref: '#/properties/model/properties/head_layers'
+        activation:
+          $ref: '#/properties/model/properties/activation'
+        self_loops:
+          $ref: '#/properties/model/properties/self_loops'
+        k:
+          $ref: '#/properties/model/properties/k'
+        n_obs:
+          $ref: '#/properties/model/properties/n_obs'
+        n_actions:
+          $ref: '#/properties/model/properties/n_actions'
+        episodes:
+          $ref: '#/properties/train/properties/episodes'
+        n_agents:
+          $ref: '#/properties/train/properties/n_agents'
+        n_agents_range:
+          $ref: '#/properties/train/properties/n_agents_range'
+        num_envs:
+          $ref: '#/properties/train/properties/num_envs'
+        lr:
+          $ref: '#/properties/train/properties/lr'
+        buffer_capacity:
+          $ref: '#/properties/train/properties/buffer_capacity'
+        batch_size:
+          $ref: '#/properties/train/properties/batch_size'
+        gamma:
+          $ref: '#/properties/train/properties/gamma'
+        target_update:
+          $ref: '#/properties/train/properties/target_update'
+        eps_start:
+          $ref: '#/properties/train/properties/eps_start'
+        eps_min:
+          $ref: '#/properties/train/properties/eps_min'
+        eps_decay:
+          $ref: '#/properties/train/properties/eps_decay'
+        exploration:
+          $ref: '#/properties/train/properties/exploration'
+        reward:
+          $ref: '#/properties/train/properties/reward'
+        grad_clip:
+          $ref: '#/properties/train/properties/grad_clip'
+        learning_starts:
+          $ref: '#/properties/train/properties/learning_starts'
+        updates_per_step:
+          $ref: '#/properties/train/properties/updates_per_step'
+        validate_every:
+          $ref: '#/properties/train/properties/validate_every'
+        validation_episodes:
+          $ref: '#/properties/train/properties/validation_episodes'
+        validation_seed:
+          $ref: '#/properties/train/properties/validation_seed'
+        backend:
+          $ref: '#/properties/train/properties/backend'
+        compile:
+          $ref: '#/properties/train/properties/compile'
   ablations:
     type: object
     additionalProperties: false
@@ -436,6 +436,7 @@ properties:
   bench:
     type: object
     description: cost benchmark grid (issue 5)
+    properties: {}
   report:
     type: object
     description: report settings (issue 7)

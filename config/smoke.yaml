@@ -1,0 +1,36 @@
+# The same DAG as config/config.yaml in minutes (tests and CI). Merged on top of
+# config/config.yaml: `snakemake --cores 2 --configfile config/smoke.yaml`.
+
+study:
+  seeds: [0, 1]            # two training seeds (enough for seed-level statistics to run)
+
+env:
+  max_steps: 25            # short episodes
+
+train:
+  episodes: 16             # a few episodes
+  num_envs: 4              # four in parallel
+  target_update: 20        # so the target network is updated within the run
+  validate_every: 8        # validate twice
+  validation_episodes: 2   # two validation episodes per round
+
+evaluate:
+  n_agents: [10, 15, 20]   # N_train, 1.5 N_train and 2 N_train
+  episodes: 4              # four episodes per job
+  record_episodes: 2       # two episodes per job into positions.parquet
+
+ablations:
+  seeds: [0]               # one seed per ablation variant
+  groups:                  # one two-variant ablation, end to end
+    neighbours: [dgql, k3] # k = 5 (paper) vs k = 3
+
+bench:                     # a tiny cost grid
+  n_agents: [10, 100]
+  hidden: [8, 32]
+  k: [1, 5]
+  layers: [1, 2]
+
+report:
+  n_boot: 200              # fewer bootstrap resamples
+  kde_sizes: [15, 20]      # sizes present in evaluate.n_agents
+  trajectory_sizes: [15, 20]  # sizes present in evaluate.n_agents

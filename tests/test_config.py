@@ -1,0 +1,156 @@
+import copy
+import dataclasses
+
+import pytest
+import yaml
+
+from swarmscale.config import (
+    AGGREGATORS,
+    MODEL_KEYS,
+    TRAIN_KEYS,
+    ConfigError,
+    ModelConfig,
+    TrainConfig,
+    load_config,
+    schema_path,
+    validate_config,
+)
+
+
+@pytest.fixture(scope="module")
+def paper_cfg():
+    return load_config(["config/config.yaml"])
+
+
+@pytest.fixture(scope="module")
+def schema():
+    with schema_path().open() as fh:
+        return yaml.safe_load(fh)
+
+
+def test_paper_defaults_are_table2(paper_cfg):
+    study = validate_config(paper_cfg)
+    run = study.run("obstacle_avoidance", "dgql", 0)
+    assert (run.model.aggregator, run.model.hidden, run.model.layers) == ("gat", 32, 1)
+    assert run.model.dropout == 0.1 and run.model.k == 5 and run.model.head_layers == 2
+    t = run.train
+    assert (t.episodes, t.n_agents, t.lr, t.buffer_capacity, t.batch_size) == (
+        1000, 10, 1e-3, 1_000_000, 32)
+    assert (t.gamma, t.target_update, t.eps_min, t.eps_decay) == (0.99, 200, 0.01, 1e-3)
+    assert run.task.obstacle_radius == 0.2 and run.task.alpha == 2.5
+    assert run.task.max_steps == 100
+    assert study.seeds == tuple(range(8))
+    assert study.evaluate.n_agents == (10, *range(15, 31))
+
+
+def test_dataclass_defaults_match_paper_yaml(paper_cfg):
+    # the dataclass defaults and config.yaml say the same thing (one value, one meaning)
+    assert ModelConfig(**paper_cfg["model"]) == ModelConfig()
+    assert TrainConfig(**paper_cfg["train"]) == TrainConfig()
+
+
+def test_epsilon_endpoints():
+    t = TrainConfig()
+    assert t.epsilon(0) == 1.0
+    assert t.epsilon(300) == pytest.approx(0.7408182, abs=1e-6)
+    assert t.epsilon(10_000) == 0.01
+
+
+def test_schema_mirrors_dataclasses(schema):
+    props = schema["properties"]
+    assert set(props["model"]["properties"]) == set(MODEL_KEYS)
+    assert set(props["train"]["properties"]) == set(TRAIN_KEYS)
+    assert set(props["model"]["properties"]["aggregator"]["enum"]) == set(AGGREGATORS)
+    variant = props["variants"]["additionalProperties"]["properties"]
+    assert set(variant) == set(MODEL_KEYS) | set(TRAIN_KEYS)
+    assert not set(MODEL_KEYS) & set(TRAIN_KEYS), "variant overrides are flat: names must differ"
+
+
+def test_every_key_in_config_yaml_is_commented():
+    for line in open("config/config.yaml"):
+        stripped = line.strip()
+        if stripped and not stripped.startswith("#") and ":" in stripped:
+            key = stripped.split(":")[0]
+            if key.startswith("- "):
+                continue
+            assert "#" in line or stripped.endswith(":"), f"uncommented key: {line!r}"
+
+
+def _bad(cfg, path, value):
+    cfg = copy.deepcopy(cfg)
+    node = cfg
+    for key in path[:-1]:
+        node = node[key]
+    node[path[-1]] = value
+    return cfg
+
+
+@pytest.mark.parametrize(
+    "path,value,needle",
+    [
+        (("model", "k"), 0, "model.k"),
+        (("study", "tasks"), ["go_to_position", "fly_to_moon"], "study.tasks.1"),
+        (("evaluate", "n_agents"), [], "evaluate.n_agents"),
+        (("evaluate", "n_agents"), [1, 10], "evaluate.n_agents.0"),
+        (("model", "aggregator"), "transformer", "model.aggregator"),
+        (("variants", "k3"), {"kk": 3}, "'kk' was unexpected"),
+    ],
+)
+def test_bad_config_names_key(paper_cfg, path, value, needle):
+    with pytest.raises(ConfigError, match="invalid config") as err:
+        validate_config(_bad(paper_cfg, path, value))
+    assert needle in str(err.value)
+
+
+def test_misspelled_key_is_named(paper_cfg):
+    cfg = copy.deepcopy(paper_cfg)
+    cfg["train"]["epsiodes"] = 10
+    with pytest.raises(ConfigError, match="'epsiodes' was unexpected"):
+        validate_config(cfg)
+
+
+def test_unknown_variant_in_study(paper_cfg):
+    cfg = copy.deepcopy(paper_cfg)
+    cfg["study"]["variants"] = ["dgql", "nope"]
+    with pytest.raises(ConfigError, match="study.variants: unknown variant 'nope'"):
+        validate_config(cfg)
+
+
+def test_variant_semantic_error_names_variant(paper_cfg):
+    cfg = copy.deepcopy(paper_cfg)
+    cfg["variants"]["weird"] = {"eps_min": 0.9, "eps_start": 0.5}
+    with pytest.raises(ConfigError, match="variants.weird"):
+        validate_config(cfg)
+
+
+def test_variant_overrides_resolve(paper_cfg):
+    cfg = copy.deepcopy(paper_cfg)
+    cfg["variants"]["k3"] = {"k": 3, "lr": 5e-4}
+    study = validate_config(cfg)
+    run = study.run("go_to_position", "k3", 2)
+    assert run.model.k == 3 and run.train.lr == 5e-4
+    assert dataclasses.replace(run.model, k=5) == study.model
+    assert run.hash != study.run("go_to_position", "dgql", 2).hash
+
+
+def test_run_config_roundtrip(paper_cfg):
+    from swarmscale.config import RunConfig
+
+    run = validate_config(paper_cfg).run("obstacle_avoidance", "dgql", 1)
+    again = RunConfig.from_dict(run.to_dict())
+    assert again == run and again.hash == run.hash
+
+
+def test_jobs(paper_cfg):
+    study = validate_config(paper_cfg)
+    n_ablation = len(study.ablation_variants)
+    assert "dgql" not in study.ablation_variants and n_ablation == 13
+    assert len(study.train_jobs()) == 2 * 8 + 2 * n_ablation * 3
+    # learned variants, then baselines with every main seed, at every size
+    assert len(study.eval_jobs()) == 17 * len(study.train_jobs()) + 17 * 2 * 2 * 8
+
+
+def test_smoke_config_validates():
+    study = validate_config(load_config(["config/config.yaml", "config/smoke.yaml"]))
+    assert study.train.episodes < 100
+    assert len(study.ablation_variants) >= 1
