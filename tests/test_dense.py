@@ -1,0 +1,61 @@
+"""The dense k-NN layers equal the PyG layers: outputs and gradients, same parameters."""
+
+import pytest
+import torch
+
+from swarmscale.config import AGGREGATORS, ModelConfig
+from swarmscale.dense import DENSE_LAYERS, dense_q, gather_neighbours
+from swarmscale.graph import knn_neighbours, neighbours_to_edge_index
+from swarmscale.model import GraphQNetwork
+
+
+def _pyg_q(model, obs, nbr):
+    b, n, d = obs.shape
+    return model(obs.reshape(b * n, d), neighbours_to_edge_index(nbr)).view(b, n, -1)
+
+
+def test_every_aggregator_has_a_dense_form():
+    assert set(DENSE_LAYERS) == set(AGGREGATORS)
+
+
+def test_gather_neighbours_values():
+    x = torch.arange(6.0).view(1, 3, 2)  # agent i has features [2i, 2i+1]
+    nbr = torch.tensor([[[1, 2], [0, 2], [1, 0]]])
+    got = gather_neighbours(x, nbr)
+    assert got.shape == (1, 3, 2, 2)
+    assert torch.equal(got[0, 0], torch.tensor([[2.0, 3.0], [4.0, 5.0]]))
+    assert torch.equal(got[0, 2], torch.tensor([[2.0, 3.0], [0.0, 1.0]]))
+
+
+@pytest.mark.parametrize("aggregator", AGGREGATORS)
+@pytest.mark.parametrize("layers", [1, 2])
+@pytest.mark.parametrize("self_loops", [True, False])
+def test_dense_matches_pyg_outputs_and_gradients(aggregator, layers, self_loops):
+    torch.manual_seed(0)
+    cfg = ModelConfig(aggregator=aggregator, layers=layers, hidden=8, head_hidden=8,
+                      dropout=0.1, self_loops=self_loops, k=3, activation="tanh")
+    model = GraphQNetwork(cfg).eval()  # dropout off: both paths deterministic
+    for b, n in [(1, 2), (3, 4), (2, 7)]:
+        obs = torch.randn(b, n, 6)
+        nbr = knn_neighbours(obs[..., :2], cfg.k)
+        w = torch.randn(b, n, 9)
+        model.zero_grad()
+        q_ref = _pyg_q(model, obs, nbr)
+        (q_ref * w).sum().backward()
+        g_ref = {k: p.grad.clone() for k, p in model.named_parameters()}
+        model.zero_grad()
+        q = dense_q(model, obs, nbr)
+        (q * w).sum().backward()
+        torch.testing.assert_close(q, q_ref, atol=1e-5, rtol=1e-5)
+        for name, p in model.named_parameters():
+            torch.testing.assert_close(p.grad, g_ref[name], atol=1e-5, rtol=1e-5, msg=name)
+
+
+def test_dense_dropout_active_in_training_mode():
+    torch.manual_seed(0)
+    model = GraphQNetwork(ModelConfig(dropout=0.5)).train()
+    obs = torch.randn(2, 5, 6)
+    nbr = knn_neighbours(obs[..., :2], 5)
+    assert not torch.equal(dense_q(model, obs, nbr), dense_q(model, obs, nbr))
+    model.eval()
+    assert torch.equal(dense_q(model, obs, nbr), dense_q(model, obs, nbr))
