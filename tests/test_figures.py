@@ -1,0 +1,72 @@
+import numpy as np
+import pandas as pd
+import pytest
+from _synthetic import bench_table, eval_table, positions_table, train_table
+
+from swarmscale import figures
+
+
+@pytest.fixture(scope="module")
+def tables():
+    return {"eval": eval_table(episodes=4), "train": train_table(episodes=60),
+            "positions": positions_table(steps=8), "bench": bench_table()}
+
+
+def _assert_written(paths):
+    assert [p.suffix for p in paths] == [".pdf", ".png"]
+    for p in paths:
+        assert p.is_file() and p.stat().st_size > 1000
+
+
+@pytest.mark.parametrize("name", sorted(figures.FIGURES))
+def test_every_figure_renders(tables, tmp_path, name):
+    config = {"report": {"seed": 1, "n_boot": 20, "kde_sizes": [15, 20],
+                         "trajectory_sizes": [15, 26]},
+              "ablations": {"groups": {"neighbourhood": ["k3", "k10"]}}}
+    _assert_written(figures.render(name, tables, tmp_path / name, config))
+
+
+def test_missing_sizes_and_variants_degrade(tables, tmp_path):
+    rng = np.random.default_rng(0)
+    _assert_written(figures.fig6_kde(tables["positions"], tmp_path / "kde", rng,
+                                     sizes=[15, 99]))
+    _assert_written(figures.fig7_trajectories(tables["positions"], tmp_path / "traj",
+                                              sizes=[15, 99]))
+    only_gtp = tables["eval"][tables["eval"]["task"] == "go_to_position"]
+    _assert_written(figures.fig5_scaling_boxplots(only_gtp, tmp_path / "box"))
+    _assert_written(figures.fig_ablation(tables["eval"], {"g": ["absent"]}, tmp_path / "abl",
+                                         rng, n_boot=10))
+    empty = tables["eval"].iloc[:0]
+    _assert_written(figures.fig_zero_shot(empty, tmp_path / "zs", rng, n_boot=10))
+    _assert_written(figures.fig4_training(tables["train"].iloc[:0], tmp_path / "tr", rng, 10))
+    _assert_written(figures.fig1_cost(tables["bench"].iloc[:0], tmp_path / "cost"))
+
+
+def test_fit_cost_recovers_line():
+    b = figures.fit_cost(bench_table())
+    cen = b[b["path"] == "centralised"].iloc[0]
+    assert cen["fit_a"] == pytest.approx(2e-9, rel=1e-6)
+    assert cen["fit_b"] == pytest.approx(1e-5, rel=1e-6)
+    assert cen["fit_r2"] == pytest.approx(1.0)
+
+
+def test_geometry_from_config():
+    geo = figures.geometry_from_config(
+        {"tasks": {"obstacle_avoidance": {"goal": [0.5, 0.5], "obstacle_radius": 0.3}}})
+    assert geo["obstacle_avoidance"]["goal"] == (0.5, 0.5)
+    assert geo["obstacle_avoidance"]["obstacle_radius"] == 0.3
+    assert geo["obstacle_avoidance"]["obstacle_center"] == (-0.1, 0.1)
+    assert geo["go_to_position"]["obstacle_center"] is None
+
+
+def test_pdf_is_reproducible(tables, tmp_path):
+    a = figures.fig5_scaling_boxplots(tables["eval"], tmp_path / "a")
+    b = figures.fig5_scaling_boxplots(tables["eval"], tmp_path / "b")
+    assert a[0].read_bytes() == b[0].read_bytes()
+    assert a[1].read_bytes() == b[1].read_bytes()
+
+
+def test_unknown_figure(tmp_path):
+    with pytest.raises(KeyError, match="unknown"):
+        figures.render("fig99", {}, tmp_path / "x")
+    assert isinstance(pd.DataFrame(), pd.DataFrame)
