@@ -108,6 +108,7 @@ ablations:
     communication: [dgql, mlp]                         # does message passing earn its cost?
     scale: [dgql, scale_aware]                         # scale-aware training
     protocol: [dgql, authors_code]                     # paper settings vs the authors' code
+  run: [neighbours, layers, aggregator, communication, scale, protocol]  # groups in the DAG
 
 bench:                     # Fig. 1 cost microbenchmarks (Section 4.3); filled in by the bench stage
   n_agents: [10, 100, 1000, 10000, 100000]   # swarm sizes N of the cost sweep

@@ -22,7 +22,8 @@ evaluate:
 ablations:
   seeds: [0]               # one seed per ablation variant
   groups:                  # one two-variant ablation, end to end
-    neighbours: [dgql, k3] # k = 5 (paper) vs k = 3
+    smoke_k: [dgql, k3]    # k = 5 (paper) vs k = 3
+  run: [smoke_k]           # only that group runs
 
 bench:                     # a tiny cost grid
   n_agents: [10, 100]

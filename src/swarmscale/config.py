@@ -324,7 +324,7 @@ class StudyConfig:
     ablation_seeds: tuple[int, ...]
     """Training seeds of ablation variants."""
     ablation_groups: dict[str, tuple[str, ...]]
-    """Ablation group name -> variants compared in that group."""
+    """Enabled ablation groups (``ablations.run``) -> variants compared in that group."""
     variant_overrides: dict[str, dict[str, Any]]
     """Variant name -> flat overrides of model/train fields."""
     task_configs: dict[str, TaskConfig]
@@ -352,7 +352,13 @@ class StudyConfig:
         for name in overrides:
             if name in BASELINES:
                 raise ConfigError(f"variants.{name}: the name is reserved for a baseline")
-        groups = {g: tuple(v) for g, v in cfg.get("ablations", {}).get("groups", {}).items()}
+        ablations = cfg.get("ablations", {})
+        defined = {g: tuple(v) for g, v in ablations.get("groups", {}).items()}
+        enabled = ablations.get("run", list(defined))
+        for g in enabled:
+            if g not in defined:
+                raise ConfigError(f"ablations.run: unknown ablation group {g!r}; define it in groups")
+        groups = {g: defined[g] for g in enabled}
         for where, names in [("study.variants", study["variants"])] + [
             (f"ablations.groups.{g}", v) for g, v in groups.items()
         ]:

@@ -430,9 +430,16 @@ properties:
           items: *id004
           uniqueItems: true
           minItems: 1
+      run:
+        type: array
+        items:
+          type: string
+        uniqueItems: true
+        description: groups to run (subset of groups)
     required:
     - seeds
     - groups
+    - run
   bench:
     type: object
     description: cost benchmark grid (issue 5)

@@ -1,0 +1,48 @@
+# swarmscale: the two commands of the README, and a few helpers.
+#   make paper   regenerate the paper (creates .venv from environment.lock when missing)
+#   make test    run the test suite (same setup)
+SHELL := /bin/bash
+PYTHON ?= python3.11
+VENV := .venv
+BIN := $(VENV)/bin
+STAMP := $(VENV)/.installed-from-lock
+CORES ?= 2
+
+.PHONY: paper test smoke lint lock bench clean-results venv test-slurm
+
+venv: $(STAMP)
+
+# Exact pins, no dependency resolution at install time (--no-deps): what the lock
+# lists is what gets installed, and torch==2.13.0+cpu can only come from the
+# on-disk CPU wheel, never a CUDA build.
+$(STAMP): environment.lock pyproject.toml
+	@test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install --quiet --no-deps -r environment.lock
+	$(BIN)/python -m pip install --quiet --no-deps --no-build-isolation -e .
+	$(BIN)/python -m pip check
+	@touch $@
+
+paper: $(STAMP)
+	$(BIN)/snakemake --cores $(CORES) --workflow-profile workflow/profiles/default
+	$(BIN)/snakemake --cores $(CORES) --workflow-profile workflow/profiles/default --report results/report.html
+
+test: $(STAMP)
+	$(BIN)/python -m pytest -q
+
+smoke: $(STAMP)
+	$(BIN)/snakemake --cores $(CORES) --configfile config/smoke.yaml --directory . 
+	$(BIN)/snakemake --cores $(CORES) --configfile config/smoke.yaml --report results/report.html
+
+lint: $(STAMP)
+	$(BIN)/ruff check .
+
+bench: $(STAMP)
+	$(BIN)/swarmscale bench train
+	$(BIN)/swarmscale bench eval
+	$(BIN)/swarmscale bench cost
+
+lock:
+	scripts/lock.sh
+
+clean-results:
+	rm -rf results .snakemake
