@@ -357,7 +357,9 @@ class StudyConfig:
         enabled = ablations.get("run", list(defined))
         for g in enabled:
             if g not in defined:
-                raise ConfigError(f"ablations.run: unknown ablation group {g!r}; define it in groups")
+                raise ConfigError(
+                    f"ablations.run: unknown ablation group {g!r}; define it in groups"
+                )
         groups = {g: defined[g] for g in enabled}
         for where, names in [("study.variants", study["variants"])] + [
             (f"ablations.groups.{g}", v) for g, v in groups.items()

@@ -72,7 +72,9 @@ def provenance(config: Mapping[str, Any] | None = None, **extra: Any) -> dict[st
     return meta
 
 
-def write_parquet(df: pd.DataFrame, path: str | Path, meta: Mapping[str, str] | None = None) -> Path:
+def write_parquet(
+    df: pd.DataFrame, path: str | Path, meta: Mapping[str, str] | None = None
+) -> Path:
     """Write ``df`` to ``path`` atomically with ``meta`` in the file's key-value metadata.
 
     Args:

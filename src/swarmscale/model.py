@@ -77,7 +77,8 @@ class GraphQNetwork(nn.Module):
         self.communicates = cfg.aggregator != "none"
         make = CONV_REGISTRY[cfg.aggregator]
         widths = [cfg.n_obs] + [cfg.hidden] * cfg.layers
-        self.convs = nn.ModuleList(make(a, b, cfg) for a, b in zip(widths[:-1], widths[1:]))
+        pairs = zip(widths[:-1], widths[1:], strict=True)
+        self.convs = nn.ModuleList(make(a, b, cfg) for a, b in pairs)
         self.act = ACTIVATIONS[cfg.activation]()
         self.dropout = nn.Dropout(cfg.dropout)
         head: list[nn.Module] = []
