@@ -285,6 +285,6 @@ claims:
     table: eval
     metric: terminal_distance
     test: slope_vs_variants
-    variants: [k10, layers2]     # ablation variants; absent ones are skipped, none present -> not tested
+    variants: [k8, layers2, layers3]  # ablation variants (config ablations.groups); absent ones are skipped
     direction: less              # the variant's slope is smaller than dgql's
     alpha: 0.05

@@ -122,3 +122,7 @@ def test_bad_claims_document():
         claims.normalise_claims({"claims": [dict(id="y", text="t", tasks=["go_to_position"],
                                                  table="eval", test="hinge",
                                                  direction="less")]})
+    with pytest.raises(ValueError, match=r"claims\[z\]\.direction"):
+        claims.normalise_claims({"claims": [dict(id="z", text="t", tasks=["go_to_position"],
+                                                 table="eval", metric="m", test="hinge",
+                                                 direction="up")]})

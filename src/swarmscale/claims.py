@@ -168,12 +168,38 @@ def normalise_claims(doc: Mapping[str, Any]) -> list[dict[str, Any]]:
             raise ValueError(
                 f"claims[{cid}].test: unknown test {claim['test']!r}; known: {sorted(TESTS)}"
             )
+        _check_claim(claim)
         if isinstance(claim["tasks"], str):
             claim["tasks"] = [claim["tasks"]]
         claim["alpha"] = float(claim.get("alpha", 0.05))
         claim["text"] = " ".join(str(claim["text"]).split())
         out.append(claim)
     return out
+
+
+REQUIRED_PARAMS = {
+    "paired_per_n": ("against",),
+    "near_zero_per_n": ("threshold",),
+    "learning_onset": ("paper_value", "tolerance"),
+    "slope_vs_variants": ("variants",),
+}
+
+
+def _check_claim(claim: Mapping[str, Any]) -> None:
+    cid, test = claim["id"], claim["test"]
+    want = ("equivalent",) if test == "learning_onset" else ("less", "greater")
+    if claim["direction"] not in want:
+        raise ValueError(f"claims[{cid}].direction: expected one of {want} for test {test}, "
+                         f"got {claim['direction']!r}")
+    for key in REQUIRED_PARAMS.get(test, ()):
+        if key not in claim:
+            raise ValueError(f"claims[{cid}].{key}: required by test {test}")
+    if claim.get("normalise", "none") not in (None, "none", "sqrt_n"):
+        raise ValueError(f"claims[{cid}].normalise: expected none | sqrt_n")
+    if claim.get("alternative", "one-sided") not in ("one-sided", "two-sided"):
+        raise ValueError(f"claims[{cid}].alternative: expected one-sided | two-sided")
+    if test == "paired_per_n" and not ({"variant", "column"} & set(claim["against"] or {})):
+        raise ValueError(f"claims[{cid}].against: needs 'variant' or 'column'")
 
 
 # --------------------------------------------------------------------------- helpers
@@ -613,6 +639,10 @@ def evaluate_claims(
                 logger.info("claim %s (%s) not tested: %s", claim["id"], task, exc)
                 out = None
                 rec.update(detail=f"Not tested: {exc}.")
+            except (ValueError, np.linalg.LinAlgError) as exc:  # degenerate data, not a crash
+                logger.warning("claim %s (%s) failed on this data: %s", claim["id"], task, exc)
+                out = None
+                rec.update(detail=f"Not tested: the test failed on this data ({exc}).")
             outcomes.append(out)
             records.append(rec)
             if out is not None:
@@ -666,27 +696,22 @@ def write_claims(
         seed: Bootstrap seed.
         n_boot: Bootstrap replicates.
         detail_parquet: Optional output path of the per-N detail table.
-        metadata: Extra key-value metadata stored in the Parquet files
-            (keys are prefixed with ``swarmscale.``).
+        metadata: Key-value metadata stored in the Parquet files, e.g.
+            :func:`swarmscale.io.provenance` of the run config.
 
     Returns:
         The summary table.
 
     """
-    import pyarrow as pa
-    import pyarrow.parquet as pq
+    from swarmscale.io import write_parquet
 
     summary, detail = evaluate_claims(claims_path, tables, seed=seed, n_boot=n_boot)
-    meta = {f"swarmscale.{k}".encode(): str(v).encode() for k, v in (metadata or {}).items()}
-    meta[b"swarmscale.bootstrap_seed"] = str(seed).encode()
-    meta[b"swarmscale.n_boot"] = str(n_boot).encode()
-    for df, path in ((summary, out_parquet), (detail, detail_parquet)):
-        if path is None:
-            continue
-        Path(path).parent.mkdir(parents=True, exist_ok=True)
-        table = pa.Table.from_pandas(df, preserve_index=False)
-        table = table.replace_schema_metadata({**(table.schema.metadata or {}), **meta})
-        pq.write_table(table, path)
+    meta = dict(metadata or {})
+    meta["swarmscale.bootstrap_seed"] = str(seed)
+    meta["swarmscale.n_boot"] = str(n_boot)
+    write_parquet(summary, out_parquet, meta)
+    if detail_parquet is not None:
+        write_parquet(detail, detail_parquet, meta)
     counts = summary["verdict"].value_counts().to_dict()
     logger.info("wrote %s: %s", out_parquet, counts)
     return summary
