@@ -1,0 +1,59 @@
+import numpy as np
+import pandas as pd
+import pytest
+
+from swarmscale.ablation import compare_to_reference, degradation_beyond, summary_html
+
+
+def _table(slopes: dict[str, float], noise=0.01, seeds=(0, 1, 2), sizes=(10, 15, 20, 25, 30)):
+    """Terminal distance = 0.5 + slope * max(0, N - 20) + noise, for each variant."""
+    rng = np.random.default_rng(0)
+    rows = []
+    for variant, slope in slopes.items():
+        for seed in seeds:
+            for n in sizes:
+                for ep in range(8):
+                    d = 0.5 + slope * max(0, n - 20) + 0.02 * ep + noise * rng.standard_normal()
+                    rows.append(dict(task="go_to_position", variant=variant, seed=seed,
+                                     n_agents=n, episode=ep, terminal_distance=d))
+    return pd.DataFrame(rows)
+
+
+def test_degradation_verdicts_follow_planted_slopes():
+    df = _table({"dgql": 0.05, "k8": 0.0, "k1": 0.10, "k3": 0.05})
+    out = degradation_beyond(df, "neighbours", ["k1", "k3", "dgql", "k8"], n_train=10)
+    verdict = dict(zip(out["variant"], out["verdict"], strict=True))
+    assert verdict == {"k1": "increases degradation", "k3": "no clear difference",
+                       "dgql": "reference", "k8": "reduces degradation"}
+    slope = dict(zip(out["variant"], out["slope"], strict=True))
+    assert slope["dgql"] == pytest.approx(0.05, abs=0.002)
+    assert slope["k8"] == pytest.approx(0.0, abs=0.002)
+
+
+def test_paired_comparison_is_holm_corrected_and_signed():
+    df = _table({"dgql": 0.05, "k8": 0.0})
+    out = compare_to_reference(df, "neighbours", ["dgql", "k8"], np.random.default_rng(0),
+                               n_boot=200)
+    assert set(out["variant"]) == {"k8"}
+    by_n = out.set_index("n_agents")
+    # identical below the knot (up to noise); clearly better (smaller distance) at 25 and 30
+    assert by_n.loc[30, "verdict"] == "better" and by_n.loc[25, "verdict"] == "better"
+    assert (out["p_holm"] >= out["p_value"]).all()
+    assert by_n.loc[30, "a12"] < 0.5
+
+
+def test_missing_variant_is_not_tested_not_a_crash():
+    df = _table({"dgql": 0.05})
+    comp = compare_to_reference(df, "g", ["dgql", "absent"], np.random.default_rng(0), n_boot=50)
+    assert set(comp["verdict"]) == {"not tested"}
+    deg = degradation_beyond(df, "g", ["absent"], 10)
+    assert deg["verdict"].tolist() == ["not tested"]
+    html = summary_html("g", comp, deg)
+    assert "not tested" in html
+
+
+def test_deterministic_with_seeded_generator():
+    df = _table({"dgql": 0.05, "k8": 0.0})
+    a = compare_to_reference(df, "g", ["k8"], np.random.default_rng(7), n_boot=300)
+    b = compare_to_reference(df, "g", ["k8"], np.random.default_rng(7), n_boot=300)
+    pd.testing.assert_frame_equal(a, b)
