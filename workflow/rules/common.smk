@@ -20,6 +20,7 @@ wildcard_constraints:
     variant=r"[A-Za-z0-9_]+",
     seed=r"\d+",
     n=r"\d+",
+    group=r"[A-Za-z0-9_]+",
 
 
 def train_dir(task, variant, seed):

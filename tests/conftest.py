@@ -1,0 +1,45 @@
+"""Shared fixtures: the whole DAG on config/smoke.yaml, run once per test session."""
+
+from __future__ import annotations
+
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+SNAKEMAKE = [sys.executable, "-m", "snakemake"]
+SMOKE = ["--cores", "2", "--configfile", "config/smoke.yaml"]
+COPY_IGNORE = shutil.ignore_patterns(
+    ".git", ".venv", "results", ".snakemake", "__pycache__", "*.egg-info",
+    ".pytest_cache", ".ruff_cache", ".gl", "dist", "build",
+)
+TIMEOUT = float(os.environ.get("SWARMSCALE_E2E_TIMEOUT", "1800"))
+
+
+def copy_workflow(dest: Path) -> Path:
+    """A copy of the repository's workflow (no results, no state) at ``dest``."""
+    shutil.copytree(ROOT, dest, ignore=COPY_IGNORE, symlinks=True)
+    return dest
+
+
+def snakemake(workdir: Path, *args: str, check: bool = True) -> subprocess.CompletedProcess:
+    """Run snakemake in ``workdir``; on failure show the tail of its output."""
+    proc = subprocess.run(
+        [*SNAKEMAKE, *args], cwd=workdir, capture_output=True, text=True, timeout=TIMEOUT,
+    )
+    if check and proc.returncode != 0:
+        pytest.fail(f"snakemake {' '.join(args)} failed:\n{(proc.stdout + proc.stderr)[-6000:]}")
+    return proc
+
+
+@pytest.fixture(scope="session")
+def smoke_run(tmp_path_factory) -> Path:
+    """A workflow copy on which the whole smoke DAG and its report have run."""
+    work = copy_workflow(tmp_path_factory.mktemp("smoke") / "wf")
+    snakemake(work, *SMOKE)
+    snakemake(work, *SMOKE, "--report", "results/report.html")
+    return work

@@ -1,0 +1,138 @@
+"""The whole DAG on config/smoke.yaml, end to end, and dry runs of the paper DAG."""
+
+from __future__ import annotations
+
+import json
+import re
+from pathlib import Path
+
+import jsonschema
+import pandas as pd
+import pyarrow.parquet as pq
+import pytest
+from mcap.reader import make_reader
+
+from conftest import SMOKE, copy_workflow, snakemake
+from swarmscale.config import load_config, validate_config
+
+pytestmark = pytest.mark.e2e
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _planned(proc) -> dict[str, int]:
+    """Job counts per rule from the table a dry run prints."""
+    counts = {}
+    for line in (proc.stdout + proc.stderr).splitlines():
+        m = re.match(r"^(\w+)\s+(\d+)$", line.strip())
+        if m and m.group(1) not in ("total", "job"):
+            counts[m.group(1)] = int(m.group(2))
+    return counts
+
+
+@pytest.fixture(scope="module")
+def dry_copy(tmp_path_factory) -> Path:
+    return copy_workflow(tmp_path_factory.mktemp("dry") / "wf")
+
+
+def test_paper_dry_run_lists_every_variant(dry_copy):
+    proc = snakemake(dry_copy, "-n", "--cores", "2")
+    study = validate_config(load_config([ROOT / "config/config.yaml"]))
+    counts = _planned(proc)
+    assert counts["train"] == len(study.train_jobs()) == 16 + 13 * 2 * 3
+    text = proc.stdout + proc.stderr
+    for variant in [*study.variants, *study.ablation_variants]:
+        assert f"variant={variant}/" in text, variant
+    assert counts["ablation_group"] == len(study.ablation_groups)
+
+
+def test_smoke_dry_run(dry_copy):
+    counts = _planned(snakemake(dry_copy, "-n", *SMOKE))
+    assert counts["train"] == 2 * 2 + 2 * 1  # dgql x 2 seeds + k3 x 1 seed, two tasks
+
+
+def test_added_variant_appears_in_dag(dry_copy, tmp_path):
+    extra = tmp_path / "extra.yaml"
+    extra.write_text(
+        "variants:\n  wide64: {hidden: 64}\n"
+        "ablations:\n  groups:\n    width: [dgql, wide64]\n  run: [width]\n"
+    )
+    proc = snakemake(dry_copy, "-n", *SMOKE, "--configfile", "config/smoke.yaml", str(extra))
+    text = proc.stdout + proc.stderr
+    assert "variant=wide64/" in text and "group=width" in text
+
+
+@pytest.mark.parametrize(
+    "yaml_text,needle",
+    [
+        ("model: {k: 0}\n", "k"),
+        ("study: {tasks: [go_to_position, swim]}\n", "swim"),
+        ("evaluate: {n_agents: []}\n", "n_agents"),
+        ("train: {epsiodes: 3}\n", "epsiodes"),
+        ("variants: {k3: {kk: 3}}\n", "kk"),
+    ],
+)
+def test_bad_config_fails_before_any_job(dry_copy, tmp_path, yaml_text, needle):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(yaml_text)
+    proc = snakemake(dry_copy, "-n", "--cores", "2", "--configfile", str(bad), check=False)
+    text = proc.stdout + proc.stderr
+    assert proc.returncode != 0
+    assert needle in text
+    assert "jobid" not in text and not (dry_copy / "results").exists()
+
+
+# --------------------------------------------------------------------------- the smoke run
+
+
+def test_tables_read_back(smoke_run):
+    t = smoke_run / "results/tables"
+    ev = pq.read_table(t / "eval.parquet").to_pandas()
+    tr = pq.read_table(t / "train.parquet").to_pandas()
+    study = validate_config(load_config([ROOT / "config/config.yaml", ROOT / "config/smoke.yaml"]))
+    assert set(ev["variant"]) == {"dgql", "k3", "random", "greedy"}
+    assert set(ev["n_agents"]) == set(study.evaluate.n_agents)
+    per_job = ev.groupby(["task", "variant", "seed", "n_agents"]).size()
+    assert (per_job == study.evaluate.episodes).all()
+    assert len(tr) == len(study.train_jobs()) * study.train.episodes
+    assert pq.read_metadata(t / "eval.parquet").metadata  # provenance present
+    for col in ("task", "variant", "seed", "k", "layers", "aggregator", "n_train"):
+        assert ev[col].notna().all() and tr[col].notna().all()
+
+
+def test_mcap_files_validate(smoke_run):
+    files = sorted((smoke_run / "results/eval").rglob("trajectories.mcap"))
+    assert files
+    with files[0].open("rb") as fh:
+        reader = make_reader(fh)
+        summary = reader.get_summary()
+        schemas = {s.id: json.loads(s.data) for s in summary.schemas.values()}
+        names = {s.name for s in summary.schemas.values()}
+        assert "foxglove.SceneUpdate" in names
+        count = 0
+        for schema, _channel, message in reader.iter_messages():
+            jsonschema.validate(json.loads(message.data), schemas[schema.id])
+            count += 1
+        assert count == sum(summary.statistics.channel_message_counts.values()) > 0
+        assert any(m.name for m in reader.iter_metadata())
+
+
+def test_claims_and_report(smoke_run):
+    claims = pd.read_parquet(smoke_run / "results/stats/claims.parquet")
+    assert len(claims) >= 8
+    assert set(claims["verdict"]) <= {"reproduced", "not reproduced", "inconclusive", "not tested"}
+    figures = smoke_run / "results/figures"
+    for stem in ("fig1_cost", "fig4_training", "fig5_scaling", "fig6_kde", "fig7_trajectories",
+                 "fig_zero_shot", "ablation_smoke_k"):
+        for ext in ("pdf", "png"):
+            assert (figures / f"{stem}.{ext}").stat().st_size > 1000, stem
+    html = (smoke_run / "results/report.html").read_text(errors="replace")
+    assert "fig_zero_shot" in html
+    assert (smoke_run / "results/stats/ablation/group=smoke_k/summary.html").exists()
+
+
+def test_manifest_lists_report_inputs(smoke_run):
+    manifest = pd.read_csv(smoke_run / "results/MANIFEST.tsv", sep="\t")
+    listed = set(manifest["path"])
+    for name in ("train", "eval", "positions", "bench"):
+        assert f"results/tables/{name}.parquet" in listed
+    assert manifest["sha256"].str.fullmatch(r"[0-9a-f]{64}").all()

@@ -1,0 +1,61 @@
+# Ablations (issue 6): one report section per enabled group of ablations.groups.
+# Variants are config only (variants: name -> overrides); the train and evaluate
+# rules handle any variant generically, so a group just names variants to compare.
+# Logic: swarmscale.ablation (statistics), swarmscale.figures.fig_ablation.
+
+ABLATION_DIR = f"{RESULTS}/stats/ablation"
+
+
+def ablation_targets():
+    """Outputs of every enabled ablation group (empty when ablations.run is empty)."""
+    out = []
+    for group in STUDY.ablation_groups:
+        out += [
+            f"{ABLATION_DIR}/group={group}/comparisons.parquet",
+            f"{ABLATION_DIR}/group={group}/degradation.parquet",
+            f"{ABLATION_DIR}/group={group}/summary.html",
+            f"{RESULTS}/figures/ablation_{group}.pdf",
+            f"{RESULTS}/figures/ablation_{group}.png",
+        ]
+    return out
+
+
+def group_variants(wildcards):
+    """The variants an ablation group compares."""
+    return list(STUDY.ablation_groups[wildcards.group])
+
+
+rule ablation_group:
+    input:
+        eval=f"{RESULTS}/tables/eval.parquet",
+    output:
+        comparisons=f"{ABLATION_DIR}/group={{group}}/comparisons.parquet",
+        degradation=f"{ABLATION_DIR}/group={{group}}/degradation.parquet",
+        summary=report(
+            f"{ABLATION_DIR}/group={{group}}/summary.html",
+            caption="../../report/captions/ablation_summary.rst",
+            category="Ablations",
+            subcategory="{group}",
+        ),
+        pdf=f"{RESULTS}/figures/ablation_{{group}}.pdf",
+        png=report(
+            f"{RESULTS}/figures/ablation_{{group}}.png",
+            caption="../../report/captions/ablation_figure.rst",
+            category="Ablations",
+            subcategory="{group}",
+        ),
+    log:
+        f"{RESULTS}/logs/ablation/{{group}}.log",
+    benchmark:
+        f"{RESULTS}/benchmarks/ablation/{{group}}.tsv"
+    params:
+        variants=group_variants,
+        n_train=STUDY.train.n_agents,
+        seed=config["report"]["seed"],
+        n_boot=config["report"]["n_boot"],
+    threads: 1
+    resources:
+        mem_mb=2000,
+        runtime=15,
+    script:
+        "../scripts/ablation.py"

@@ -1,0 +1,27 @@
+"""Snakemake adapter of rule ablation_group: eval table -> per-group stats, summary, figure."""
+
+import logging
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from swarmscale.ablation import compare_to_reference, degradation_beyond, summary_html
+from swarmscale.figures import fig_ablation
+from swarmscale.io import provenance, write_parquet
+
+logging.basicConfig(filename=snakemake.log[0], filemode="w", level=logging.INFO)
+group = snakemake.wildcards.group
+variants = list(snakemake.params.variants)
+ev = pd.read_parquet(snakemake.input.eval)
+ev = ev[ev["variant"].isin(set(variants) | {"dgql"})]
+rng = np.random.default_rng(snakemake.params.seed)
+comp = compare_to_reference(ev, group, variants, rng, n_boot=snakemake.params.n_boot)
+deg = degradation_beyond(ev, group, variants, n_train=snakemake.params.n_train)
+meta = provenance(snakemake.config, group=group, variants=variants)
+write_parquet(comp, snakemake.output.comparisons, meta)
+write_parquet(deg, snakemake.output.degradation, meta)
+Path(snakemake.output.summary).write_text(summary_html(group, comp, deg))
+fig_ablation(ev, {group: variants}, snakemake.output.pdf.removesuffix(".pdf"),
+             np.random.default_rng(snakemake.params.seed), n_boot=snakemake.params.n_boot,
+             n_train=snakemake.params.n_train)
