@@ -1,0 +1,238 @@
+"""Tensor replay buffer of whole-swarm transitions (the ``B`` of Algorithm 1).
+
+One transition is one environment step of one swarm:
+``(o_t (N, 6), a_t (N,), r_t (N,), o_{t+1} (N, 6), G_t, G_{t+1})`` where the
+graphs are stored compactly as k-NN neighbour indices ``(N, kk)`` (int16),
+exactly the ones the agents used when acting, so nothing is rebuilt when a
+batch is sampled.
+
+Scale-aware training (N varies per episode batch) keeps **one ring per swarm
+size N** inside one buffer: a sampled batch is drawn from a single size, so
+the learning step stays dense (no padding, no masks). Capacity counts whole
+swarm transitions over all sizes together; when it is full the oldest
+transition overall is evicted (global FIFO, as one ring would). A batch first
+picks a size with probability proportional to its number of stored
+transitions (i.e. it picks a uniformly random stored transition and uses its
+size), then draws ``batch_size`` indices uniformly, with replacement, within
+that size. With one size (the paper) this is plain uniform sampling.
+
+Memory: storage grows geometrically (doubling from ``initial``) up to
+``min(capacity, reserve)`` transitions per size, so a 100k-transition run
+with N = 10 allocates about 55 MB, not the 1e6-transition capacity.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import torch
+from torch import Tensor
+
+__all__ = ["ReplayBatch", "ReplayBuffer"]
+
+_BATCH_FIELDS = ("obs", "actions", "rewards", "next_obs", "nbr", "next_nbr")
+
+
+@dataclass
+class ReplayBatch:
+    """A sampled batch of transitions of one swarm size (leading dims ``...``).
+
+    Shapes:
+        obs, next_obs: (..., N, 6) float32; actions: (..., N) int64;
+        rewards: (..., N) float32; nbr, next_nbr: (..., N, kk) int64
+    """
+
+    obs: Tensor
+    actions: Tensor
+    rewards: Tensor
+    next_obs: Tensor
+    nbr: Tensor
+    next_nbr: Tensor
+
+    @property
+    def n_agents(self) -> int:
+        """Swarm size N of the batch."""
+        return int(self.obs.shape[-2])
+
+
+class _Ring:
+    """Storage of one swarm size: a growable ring of transitions."""
+
+    FIELDS = ("obs", "actions", "rewards", "next_obs", "nbr", "next_nbr", "stamp")
+
+    def __init__(self, n: int, n_obs: int, kk: int, initial: int, limit: int):
+        self.n, self.n_obs, self.kk = n, n_obs, kk
+        self.limit = limit
+        self.alloc = 0
+        self.start = 0  # slot of the oldest transition
+        self.size = 0
+        self.data: dict[str, Tensor] = {}
+        self._grow(min(initial, limit))
+
+    def _empty(self, cap: int) -> dict[str, Tensor]:
+        n, d, kk = self.n, self.n_obs, self.kk
+        return {
+            "obs": torch.zeros(cap, n, d),
+            "actions": torch.zeros(cap, n, dtype=torch.int8),
+            "rewards": torch.zeros(cap, n),
+            "next_obs": torch.zeros(cap, n, d),
+            "nbr": torch.zeros(cap, n, kk, dtype=torch.int16),
+            "next_nbr": torch.zeros(cap, n, kk, dtype=torch.int16),
+            "stamp": torch.zeros(cap, dtype=torch.int64),
+        }
+
+    def _grow(self, cap: int) -> None:
+        new = self._empty(cap)
+        if self.size:
+            order = (self.start + torch.arange(self.size)) % self.alloc
+            for key in self.FIELDS:
+                new[key][: self.size] = self.data[key][order]
+        self.data, self.alloc, self.start = new, cap, 0
+
+    def oldest_stamp(self) -> int:
+        return int(self.data["stamp"][self.start]) if self.size else 2**62
+
+    def pop_oldest(self) -> None:
+        self.start = (self.start + 1) % self.alloc
+        self.size -= 1
+
+    def push(self, items: dict[str, Tensor], stamps: Tensor) -> None:
+        m = stamps.shape[0]
+        if self.size + m > self.alloc:
+            cap = self.alloc
+            while cap < self.size + m:
+                cap *= 2
+            self._grow(min(cap, self.limit))
+        slots = (self.start + self.size + torch.arange(m)) % self.alloc
+        for key, value in items.items():
+            self.data[key][slots] = value.to(self.data[key].dtype)
+        self.data["stamp"][slots] = stamps
+        self.size += m
+
+    def slots(self, idx: Tensor) -> Tensor:
+        return (self.start + idx) % self.alloc
+
+
+class ReplayBuffer:
+    """FIFO replay of whole-swarm transitions, one ring per swarm size.
+
+    Args:
+        capacity: Maximum number of stored swarm transitions (all sizes together).
+        n_obs: Observation width per agent.
+        reserve: Expected total transitions of the run (allocation never exceeds
+            ``min(capacity, reserve)`` per size); ``None`` = ``capacity``.
+        initial: First allocation per size (doubles as it fills).
+    """
+
+    def __init__(
+        self, capacity: int, n_obs: int = 6, reserve: int | None = None, initial: int = 1024
+    ):
+        if capacity < 1:
+            raise ValueError(f"capacity: must be >= 1, got {capacity}")
+        self.capacity = int(capacity)
+        self.n_obs = n_obs
+        self.limit = min(self.capacity, int(reserve)) if reserve is not None else self.capacity
+        self.limit = max(self.limit, 1)
+        self.initial = max(1, int(initial))
+        self.rings: dict[int, _Ring] = {}
+        self._stamp = 0
+
+    def __len__(self) -> int:
+        return sum(r.size for r in self.rings.values())
+
+    def sizes(self) -> dict[int, int]:
+        """Stored transitions per swarm size N."""
+        return {n: r.size for n, r in sorted(self.rings.items())}
+
+    def add(
+        self, obs: Tensor, actions: Tensor, rewards: Tensor, next_obs: Tensor,
+        nbr: Tensor, next_nbr: Tensor,
+    ) -> None:
+        """Store one transition per environment of a VMAS batch.
+
+        Shapes:
+            obs, next_obs: (B, N, 6); actions: (B, N) int; rewards: (B, N);
+            nbr, next_nbr: (B, N, kk) int (indices within the swarm)
+        """
+        b, n, _ = obs.shape
+        kk = nbr.shape[-1]
+        if b > self.limit:
+            raise ValueError(f"add: {b} transitions exceed the capacity {self.limit}")
+        if n not in self.rings:
+            self.rings[n] = _Ring(n, self.n_obs, kk, self.initial, self.limit)
+        ring = self.rings[n]
+        if ring.kk != kk:
+            raise ValueError(f"add: neighbour width {kk} != {ring.kk} stored for N={n}")
+        while len(self) + b > self.capacity:  # global FIFO eviction
+            min(self.rings.values(), key=_Ring.oldest_stamp).pop_oldest()
+        for _ in range(ring.size + b - ring.limit):
+            ring.pop_oldest()  # this size's ring is at its allocation limit (reserve)
+        stamps = torch.arange(self._stamp, self._stamp + b)
+        self._stamp += b
+        ring.push(
+            {"obs": obs, "actions": actions, "rewards": rewards, "next_obs": next_obs,
+             "nbr": nbr, "next_nbr": next_nbr},
+            stamps,
+        )
+
+    def sample(self, batch_size: int, generator: torch.Generator) -> ReplayBatch:
+        """Draw a batch uniformly with replacement (one swarm size per batch).
+
+        Args:
+            batch_size: Transitions in the batch.
+            generator: The only source of randomness (reproducible sampling).
+
+        Shapes:
+            output: a :class:`ReplayBatch` with leading dimension ``batch_size``
+        """
+        (block,) = self.sample_many(1, batch_size, generator)
+        return ReplayBatch(*(getattr(block, f)[0] for f in _BATCH_FIELDS))
+
+    def sample_many(
+        self, count: int, batch_size: int, generator: torch.Generator
+    ) -> list[ReplayBatch]:
+        """Draw ``count`` independent batches at once, stacked per swarm size.
+
+        Each batch picks its size with probability proportional to the stored
+        transitions of that size, then its ``batch_size`` transitions
+        uniformly with replacement within that size. Batches of the same size
+        are stacked into one block (ascending N), so a caller can process
+        them with one gather (and one target forward).
+
+        Args:
+            count: Number of batches.
+            batch_size: Transitions per batch.
+            generator: The only source of randomness.
+
+        Shapes:
+            output: blocks with leading dimensions (count_N, batch_size), sum count_N = count
+        """
+        if len(self) == 0:
+            raise ValueError("sample: the replay buffer is empty")
+        sizes = sorted(n for n, r in self.rings.items() if r.size)
+        if len(sizes) == 1:
+            per_size = {sizes[0]: count}
+        else:
+            counts = torch.tensor([self.rings[n].size for n in sizes], dtype=torch.float64)
+            pick = torch.multinomial(counts, count, replacement=True, generator=generator)
+            per_size = {n: int((pick == i).sum()) for i, n in enumerate(sizes)}
+        out: list[ReplayBatch] = []
+        for n, c in per_size.items():
+            if c == 0:
+                continue
+            ring = self.rings[n]
+            idx = torch.randint(ring.size, (c * batch_size,), generator=generator)
+            slots = ring.slots(idx)
+            parts = []
+            for key in _BATCH_FIELDS:
+                t = ring.data[key][slots]
+                if t.dtype != torch.float32:
+                    t = t.long()
+                parts.append(t.view(c, batch_size, *t.shape[1:]))
+            out.append(ReplayBatch(*parts))
+        return out
+
+    def nbytes(self) -> int:
+        """Bytes allocated by the storage tensors."""
+        return sum(t.numel() * t.element_size() for r in self.rings.values()
+                   for t in r.data.values())
