@@ -1,0 +1,220 @@
+#!/usr/bin/env bash
+# End-to-end test of the Slurm path on a one-node Slurm cluster on this host.
+#
+# Usage: scripts/slurm/test-slurm.sh [--keep-cluster] [--skip-clean-run]
+#
+#   1. scripts/slurm/cluster.sh up (installs slurm-wlm + munge when missing).
+#   2. Local reference:  snakemake --workflow-profile workflow/profiles/default
+#                        --cores 2 --configfile config/smoke.yaml
+#   3. Slurm run:        snakemake --workflow-profile workflow/profiles/slurm
+#                        --configfile config/smoke.yaml
+#      and proof that every job went through sbatch/slurmd: each submission
+#      Snakemake reports has a COMPLETED record with the run's id in Slurm's
+#      job completion log.
+#   4. Fault run: the same Slurm command (with --retries 0, so that Snakemake
+#      does not resubmit by itself), scancel of one running train job, the
+#      run ends with an error; the same command again completes the DAG.
+#   5. train and eval tables of 3 and 4 value-identical to the local run
+#      (python -m swarmscale.compare; wall-clock columns and provenance
+#      metadata ignored).
+#   6. scripts/slurm/cluster.sh down (unless --keep-cluster).
+#
+# Each run works on its own copy of the workflow under $SWARMSCALE_TEST_DIR
+# (default: a fresh mktemp dir), so the repository's results/ is untouched.
+# Environment: SWARMSCALE_TEST_DIR, SWARMSCALE_TEST_CONFIG (config/smoke.yaml),
+# SWARMSCALE_TEST_TIMEOUT (seconds to wait for a running train job, 900),
+# SWARMSCALE_SLURM_DIR (cluster state dir, as for cluster.sh).
+set -euo pipefail
+
+REPO="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
+CLUSTER="$REPO/scripts/slurm/cluster.sh"
+CONFIGFILE="${SWARMSCALE_TEST_CONFIG:-config/smoke.yaml}"
+WAIT_TIMEOUT="${SWARMSCALE_TEST_TIMEOUT:-900}"
+STATE_DIR="${SWARMSCALE_SLURM_DIR:-/var/lib/swarmscale-slurm}"
+JOBCOMP="$STATE_DIR/log/jobcomp.log"
+SLURM_PROFILE=workflow/profiles/slurm
+LOCAL_PROFILE=workflow/profiles/default
+KEEP_CLUSTER=0
+SKIP_CLEAN=0
+FAULT_PID=""
+
+for arg in "$@"; do
+    case "$arg" in
+        --keep-cluster) KEEP_CLUSTER=1 ;;
+        --skip-clean-run) SKIP_CLEAN=1 ;;
+        -h | --help)
+            sed -n '2,27p' "${BASH_SOURCE[0]}"
+            exit 0
+            ;;
+        *)
+            echo "unknown argument: $arg (try --help)" >&2
+            exit 2
+            ;;
+    esac
+done
+
+log() { printf '[test-slurm %s] %s\n' "$(date -u +%H:%M:%S)" "$*" >&2; }
+die() { printf '[test-slurm] FAIL: %s\n' "$*" >&2; exit 1; }
+
+# The venv's snakemake and python, also for the jobs (sbatch --export=ALL).
+if [[ -x "$REPO/.venv/bin/snakemake" ]]; then
+    export VIRTUAL_ENV="$REPO/.venv"
+    export PATH="$VIRTUAL_ENV/bin:$PATH"
+fi
+command -v snakemake >/dev/null || die "snakemake not found (create .venv: make venv)"
+[[ -f "$REPO/$CONFIGFILE" ]] || die "no $CONFIGFILE in $REPO"
+[[ -f "$REPO/Snakefile" ]] || die "no Snakefile in $REPO"
+
+WORK="${SWARMSCALE_TEST_DIR:-$(mktemp -d "${TMPDIR:-/tmp}/swarmscale-test-slurm.XXXXXX")}"
+mkdir -p "$WORK"
+WORK="$(cd "$WORK" && pwd)"
+
+cleanup() {
+    local rc=$?
+    if [[ -n "$FAULT_PID" ]] && kill -0 "$FAULT_PID" 2>/dev/null; then
+        kill -TERM "$FAULT_PID" 2>/dev/null || true
+        wait "$FAULT_PID" 2>/dev/null || true
+    fi
+    if ((KEEP_CLUSTER)); then
+        log "cluster left running (--keep-cluster); stop it with $CLUSTER down"
+    else
+        "$CLUSTER" down || true
+    fi
+    log "work dir (logs, copies, results): $WORK"
+    if ((rc == 0)); then
+        log "PASS"
+    else
+        log "FAILED (exit $rc)"
+    fi
+}
+trap cleanup EXIT
+
+# copy_workflow DEST: the repository without outputs, state, venv and git.
+copy_workflow() {
+    mkdir -p "$1"
+    tar -C "$REPO" \
+        --exclude=./.git --exclude=./.venv --exclude=./results --exclude=./.snakemake \
+        --exclude=__pycache__ --exclude='*.egg-info' --exclude=./.pytest_cache \
+        --exclude=./.ruff_cache --exclude=./.gl \
+        -cf - . | tar -C "$1" -xf -
+}
+
+# run_snakemake DIR LOG ARGS...: snakemake in DIR, output to LOG; returns its rc.
+run_snakemake() {
+    local dir="$1" out="$2"
+    shift 2
+    (cd "$dir" && exec snakemake "$@") >"$out" 2>&1
+}
+
+show_tail() { echo "--- tail of $1" >&2; tail -n 40 "$1" >&2; }
+
+run_id() { sed -n 's/^SLURM run ID: \([0-9a-f-]*\).*/\1/p' "$1" | tail -n 1; }
+
+# check_went_through_slurm LOG: every job Snakemake submitted in the run of LOG
+# ran under slurmd and is recorded COMPLETED in the job completion log.
+check_went_through_slurm() {
+    local out="$1" uuid submitted completed
+    uuid="$(run_id "$out")"
+    [[ -n "$uuid" ]] || die "no 'SLURM run ID' in $out: the slurm executor did not run"
+    submitted="$(grep -c 'has been submitted with SLURM jobid' "$out" || true)"
+    completed="$(grep -c "Name=$uuid JobState=COMPLETED" "$JOBCOMP" || true)"
+    ((submitted > 0)) || die "no job was submitted through sbatch in $out"
+    ((completed == submitted)) \
+        || die "$submitted sbatch submissions but $completed COMPLETED records for run $uuid in $JOBCOMP"
+    log "run $uuid: $submitted jobs submitted with sbatch, $completed COMPLETED in $JOBCOMP"
+}
+
+compare_tables() {
+    local a="$1" b="$2" what="$3"
+    if ! python -m swarmscale.compare "$a" "$b" train eval >"$WORK/compare-$what.txt" 2>&1; then
+        cat "$WORK/compare-$what.txt" >&2
+        die "tables differ: local vs $what"
+    fi
+    log "local vs $what: $(tail -n 1 "$WORK/compare-$what.txt")"
+}
+
+T0=$SECONDS
+
+# 1. Cluster -------------------------------------------------------------------
+log "bringing the cluster up"
+t=$SECONDS
+"$CLUSTER" up
+T_UP=$((SECONDS - t))
+[[ -f "$STATE_DIR/slurm.conf" ]] && export SLURM_CONF="$STATE_DIR/slurm.conf"
+touch "$JOBCOMP"
+
+# 2. Local reference -------------------------------------------------------------
+log "local reference run in $WORK/local"
+copy_workflow "$WORK/local"
+t=$SECONDS
+run_snakemake "$WORK/local" "$WORK/local.log" \
+    --workflow-profile "$LOCAL_PROFILE" --cores 2 --configfile "$CONFIGFILE" \
+    || { show_tail "$WORK/local.log"; die "local reference run failed"; }
+T_LOCAL=$((SECONDS - t))
+
+SLURM_ARGS=(--workflow-profile "$SLURM_PROFILE" --configfile "$CONFIGFILE")
+
+# 3. Clean Slurm run -------------------------------------------------------------
+T_SLURM=0
+if ((!SKIP_CLEAN)); then
+    log "slurm run in $WORK/slurm"
+    copy_workflow "$WORK/slurm"
+    t=$SECONDS
+    run_snakemake "$WORK/slurm" "$WORK/slurm.log" "${SLURM_ARGS[@]}" \
+        || { show_tail "$WORK/slurm.log"; die "slurm run failed"; }
+    T_SLURM=$((SECONDS - t))
+    check_went_through_slurm "$WORK/slurm.log"
+    compare_tables "$WORK/local" "$WORK/slurm" slurm
+fi
+
+# 4. Fault run: scancel one running train job, rerun ------------------------------
+log "fault run in $WORK/fault"
+copy_workflow "$WORK/fault"
+FAULT_ARGS=("${SLURM_ARGS[@]}" --retries 0)
+t=$SECONDS
+run_snakemake "$WORK/fault" "$WORK/fault-1.log" "${FAULT_ARGS[@]}" &
+FAULT_PID=$!
+victim=""
+comment=""
+while ((SECONDS - t < WAIT_TIMEOUT)); do
+    # %i job id, %k comment (rule_<name>_wildcards_<...>), %Z working directory
+    while IFS='|' read -r id com dir; do
+        if [[ "$dir" == "$WORK/fault" && "$com" == rule_train* ]]; then
+            victim="$id"
+            comment="$com"
+            break
+        fi
+    done < <(squeue --noheader --states=RUNNING --format='%i|%k|%Z' 2>/dev/null || true)
+    [[ -n "$victim" ]] && break
+    kill -0 "$FAULT_PID" 2>/dev/null || break
+    sleep 0.5
+done
+if [[ -z "$victim" ]]; then
+    show_tail "$WORK/fault-1.log"
+    die "no running train job of the fault run seen within ${WAIT_TIMEOUT} s"
+fi
+log "scancel $victim ($comment)"
+scancel "$victim"
+rc=0
+wait "$FAULT_PID" || rc=$?
+FAULT_PID=""
+((rc != 0)) || die "the run went on as if nothing happened after scancel $victim (exit 0)"
+grep -q "JobId=$victim .*JobState=CANCELLED" "$JOBCOMP" \
+    || die "job $victim is not recorded CANCELLED in $JOBCOMP (it ended before the scancel?)"
+grep -q "SLURM-job '$victim' failed" "$WORK/fault-1.log" \
+    || { show_tail "$WORK/fault-1.log"; die "Snakemake did not report job $victim as failed"; }
+log "first fault run ended with exit $rc as expected; rerunning the same command"
+run_snakemake "$WORK/fault" "$WORK/fault-2.log" "${FAULT_ARGS[@]}" \
+    || { show_tail "$WORK/fault-2.log"; die "rerun after scancel failed"; }
+T_FAULT=$((SECONDS - t))
+grep -q "rule train:" "$WORK/fault-2.log" \
+    || die "the rerun did not run the cancelled train job again"
+check_went_through_slurm "$WORK/fault-2.log"
+if [[ -d "$WORK/fault/.snakemake/incomplete" ]] \
+    && [[ -n "$(find "$WORK/fault/.snakemake/incomplete" -type f -print -quit)" ]]; then
+    die "incomplete markers left in $WORK/fault/.snakemake/incomplete"
+fi
+compare_tables "$WORK/local" "$WORK/fault" fault
+
+log "timings: cluster up ${T_UP} s, local ${T_LOCAL} s, slurm ${T_SLURM} s," \
+    "fault+rerun ${T_FAULT} s, total $((SECONDS - T0)) s"
