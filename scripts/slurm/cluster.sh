@@ -184,7 +184,7 @@ start_slurmd() {
 }
 
 wait_idle() {
-    local start state host
+    local start state host probe=""
     host="$(hostname -s)"
     start=$SECONDS
     while ((SECONDS - start < TIMEOUT)); do
@@ -194,11 +194,12 @@ wait_idle() {
             idle | mixed | allocated | completing)
                 # sinfo may still show the state saved by a previous slurmctld:
                 # prove that slurmd really runs a job step before saying yes.
-                if timeout 30 srun --quiet --nodes=1 --ntasks=1 --mem=16 --time=1 true \
-                    >/dev/null 2>&1; then
+                if probe="$(timeout 30 srun --quiet --nodes=1 --ntasks=1 --mem=16 --time=1 \
+                    true 2>&1)"; then
                     log "node $host is $state and runs jobs after $((SECONDS - start)) s"
                     return 0
                 fi
+                probe="test job step 'srun true' failed: ${probe:-no output}"
                 ;;
             drain* | down*)
                 # A node left down by an earlier run: ask slurmctld to resume it.
@@ -213,7 +214,7 @@ wait_idle() {
         echo "--- slurmctld.log (tail)"; tail -n 30 "$LOG_DIR/slurmctld.log" 2>&1 || true
         echo "--- slurmd.log (tail)"; tail -n 30 "$LOG_DIR/slurmd.log" 2>&1 || true
     } >&2
-    die "node $host not idle after ${TIMEOUT} s (last state: '${state:-none}')"
+    die "node $host not ready after ${TIMEOUT} s (state: '${state:-none}'${probe:+; $probe})"
 }
 
 cmd_up() {
