@@ -1,0 +1,87 @@
+"""Concatenate per-job Parquet files into one study table.
+
+The inputs are an explicit list (the Snakemake rule's ``input:``), never a
+directory walk. Every input must have exactly the columns of the table's
+schema (:mod:`swarmscale.columns`); rows are cast safely to the schema's
+types and concatenated in input order. The output carries provenance: the
+input files with their sha256 and the config hash each recorded, plus the
+usual versions and commit (:func:`swarmscale.io.provenance`).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import logging
+from collections.abc import Sequence
+from pathlib import Path
+
+import pyarrow as pa
+import pyarrow.compute as pc
+import pyarrow.parquet as pq
+
+from swarmscale.columns import SCHEMAS, SchemaError, to_table, write_table
+from swarmscale.io import provenance
+
+log = logging.getLogger(__name__)
+
+
+def file_sha256(path: str | Path) -> str:
+    """Hex sha256 of a file's bytes."""
+    h = hashlib.sha256()
+    with Path(path).open("rb") as fh:
+        for block in iter(lambda: fh.read(1 << 20), b""):
+            h.update(block)
+    return h.hexdigest()
+
+
+def aggregate(
+    paths: Sequence[str | Path],
+    out_path: str | Path,
+    schema: pa.Schema | str,
+    variants: Sequence[str] | None = None,
+) -> pa.Table:
+    """Concatenate per-job tables into ``out_path``, schema-checked, with provenance.
+
+    Args:
+        paths: The per-job Parquet files, in the order their rows should appear.
+        out_path: Destination table.
+        schema: A schema or a table name of :data:`swarmscale.columns.SCHEMAS`
+            (``eval``, ``train``, ``positions``).
+        variants: If given, keep only rows whose ``variant`` is in this list.
+
+    Returns:
+        The written table.
+
+    Raises:
+        SchemaError: Naming the first input whose columns or types do not fit.
+        FileNotFoundError: Naming a missing input.
+    """
+    if isinstance(schema, str):
+        if schema not in SCHEMAS:
+            raise ValueError(f"schema: unknown table {schema!r}; expected one of {list(SCHEMAS)}")
+        schema = SCHEMAS[schema]
+    tables = []
+    inputs = []
+    for p in map(Path, paths):
+        if not p.is_file():
+            raise FileNotFoundError(f"{p}: input table not found")
+        try:
+            table = pq.read_table(p)
+        except (pa.ArrowInvalid, OSError) as err:
+            raise SchemaError(f"{p}: not a readable Parquet file: {err}") from None
+        table = to_table(table, schema, where=str(p))
+        if variants is not None:
+            mask = pc.is_in(table["variant"], value_set=pa.array(list(variants)))
+            table = table.filter(mask)
+        meta = {k.decode(): v.decode() for k, v in (pq.read_schema(p).metadata or {}).items()}
+        inputs.append({
+            "path": str(p), "sha256": file_sha256(p), "rows": table.num_rows,
+            "config_hash": meta.get("swarmscale.config_hash"),
+        })
+        tables.append(table)
+    out = pa.concat_tables(tables) if tables else schema.empty_table()
+    meta = provenance(None, inputs=json.dumps(inputs), n_inputs=len(inputs))
+    write_table(out, out_path, schema, meta)
+    log.info("aggregated %d files, %d rows -> %s", len(inputs), out.num_rows, out_path)
+    return out

@@ -1,0 +1,257 @@
+"""The one schema document: every column of every table the DAG writes.
+
+Each table has a typed :class:`pyarrow.Schema` whose fields carry their
+definition and unit in the field metadata (``description``, ``unit``).
+``docs/METRICS.md`` is the human-readable glossary of the same fields;
+``tests/test_columns.py`` checks the two against each other both ways, and
+``python -m swarmscale.columns`` prints the glossary tables from the code.
+
+Tables:
+
+* :data:`EVAL_SCHEMA`: one row per evaluation episode
+  (``results/eval/.../episodes.parquet``, ``results/tables/eval.parquet``).
+* :data:`TRAIN_SCHEMA`: one row per training episode
+  (``results/train/.../curve.parquet``, ``results/tables/train.parquet``).
+* :data:`POSITIONS_SCHEMA`: one row per (episode, step, agent) of the recorded
+  evaluation episodes (``results/eval/.../positions.parquet``,
+  ``results/tables/positions.parquet``).
+
+Baseline rows (``variant`` random or greedy) carry ``k``, ``layers`` and
+``n_train`` of the study's default model and training config, so that they
+fall into the same groups as the paper policy, and ``aggregator = "none"``:
+a baseline exchanges no messages.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+
+import pandas as pd
+import pyarrow as pa
+import pyarrow.parquet as pq
+
+
+def _field(name: str, type_: pa.DataType, unit: str, description: str) -> pa.Field:
+    return pa.field(
+        name, type_, nullable=True, metadata={"description": description, "unit": unit}
+    )
+
+
+_RUN_IDENTITY = [
+    _field("task", pa.string(), "-", "Task name: go_to_position or obstacle_avoidance."),
+    _field("variant", pa.string(), "-",
+           "Policy variant: a key of `variants` (dgql = the paper policy) or a baseline "
+           "(random, greedy)."),
+    _field("seed", pa.int64(), "-",
+           "Training seed of the policy (baselines: the main seed whose job this is; it seeds "
+           "the random baseline)."),
+    _field("k", pa.int64(), "neighbours",
+           "Neighbours per agent in the k-NN communication graph (baselines: the default "
+           "model's k, unused)."),
+    _field("layers", pa.int64(), "-",
+           "Message-passing layers K of the policy (baselines: the default model's, unused)."),
+    _field("aggregator", pa.string(), "-",
+           "Message-passing layer of the policy (gat, gcn, sage, mean, max, sum, none); "
+           "baselines: none."),
+    _field("n_train", pa.int64(), "agents",
+           "Training swarm size N_train of the policy (baselines: the default training size)."),
+]
+
+EVAL_SCHEMA = pa.schema(
+    _RUN_IDENTITY
+    + [
+        _field("n_agents", pa.int64(), "agents", "Evaluation swarm size N."),
+        _field("episode", pa.int64(), "-", "Evaluation episode index e within the job, 0-based."),
+        _field("episode_seed", pa.int64(), "-",
+               "Seed of the episode's start state: evaluate.seed + 10000 N + e (the same for "
+               "every variant and seed at a given task, N and e)."),
+        _field("terminal_distance", pa.float64(), "m",
+               "Mean over agents of the distance to the goal after the last step, "
+               "(1/N) sum_i ‖p_i^T - g‖ (Section 5.2)."),
+        _field("initial_distance", pa.float64(), "m",
+               "Mean over agents of the distance to the goal at the start state, "
+               "(1/N) sum_i ‖p_i^0 - g‖."),
+        _field("return", pa.float64(), "reward",
+               "Collective return: the task reward (Eq. 16/17) summed over agents and steps "
+               "t = 1..T."),
+        _field("obstacle_collisions", pa.float64(), "agent-steps",
+               "Paper's collision count: pairs (i, t), t = 1..T, with ‖p_i^t - o‖ <= R "
+               "(Section 5.2); NaN for tasks without obstacle."),
+        _field("obstacle_contacts", pa.float64(), "agent-steps",
+               "Pairs (i, t), t = 1..T, with ‖p_i^t - o‖ <= R + agent_radius + "
+               "contact_margin (touching the solid obstacle); NaN for tasks without obstacle."),
+        _field("frac_in_goal", pa.float64(), "fraction",
+               "Fraction of agents within evaluate.goal_radius of the goal after the last step."),
+        _field("time_to_threshold", pa.float64(), "steps",
+               "First step t in 0..T at which the mean goal distance is below "
+               "evaluate.distance_threshold; NaN if it never is."),
+        _field("path_length", pa.float64(), "m",
+               "Mean over agents of the travelled distance, sum_t ‖p_i^t - p_i^(t-1)‖, "
+               "t = 1..T."),
+        _field("agent_contacts", pa.int64(), "pair-steps",
+               "Triples (i < j, t), t = 1..T, with ‖p_i^t - p_j^t‖ <= 2 agent_radius + "
+               "contact_margin."),
+        _field("min_separation", pa.float64(), "m",
+               "Minimum over t = 1..T and pairs i < j of the centre distance ‖p_i^t - p_j^t‖."),
+        _field("mean_min_obstacle_distance", pa.float64(), "m",
+               "Mean over agents of the closest centre distance to the obstacle, "
+               "min_t ‖p_i^t - o‖, t = 1..T; NaN for tasks without obstacle."),
+        _field("dispersion", pa.float64(), "m",
+               "Mean distance of the agents to the swarm centroid after the last step."),
+    ]
+)
+"""One row per evaluation episode."""
+
+TRAIN_SCHEMA = pa.schema(
+    _RUN_IDENTITY
+    + [
+        _field("episode", pa.int64(), "-", "Training episode index, 0-based."),
+        _field("collective_return", pa.float64(), "reward",
+               "Reward summed over agents and steps of the training episode (with exploration)."),
+        _field("td_loss", pa.float64(), "reward^2",
+               "Mean TD loss (the loss minimised by swarmscale.train) over the gradient steps "
+               "taken during the episode; NaN before learning starts."),
+        _field("epsilon", pa.float64(), "probability",
+               "Exploration rate of the episode, max(eps_min, eps_start exp(-eps_decay e))."),
+        _field("env_steps", pa.int64(), "steps",
+               "Cumulative environment steps (swarm transitions) at the end of the episode."),
+        _field("grad_steps", pa.int64(), "steps",
+               "Cumulative gradient steps at the end of the episode."),
+        _field("wall_seconds", pa.float64(), "s",
+               "Wall-clock seconds since the start of training at the end of the episode."),
+        _field("val_return", pa.float64(), "reward",
+               "Mean greedy validation return (fixed validation seeds) after this episode; NaN "
+               "where no validation ran."),
+    ]
+)
+"""One row per training episode (written by :mod:`swarmscale.train`)."""
+
+POSITIONS_SCHEMA = pa.schema(
+    [
+        _RUN_IDENTITY[0],
+        _RUN_IDENTITY[1],
+        _RUN_IDENTITY[2],
+        _field("n_agents", pa.int64(), "agents", "Evaluation swarm size N."),
+        _field("episode", pa.int64(), "-", "Evaluation episode index e within the job, 0-based."),
+        _field("step", pa.int32(), "steps", "Step t in 0..T (0 = the start state)."),
+        _field("agent", pa.int32(), "-", "Agent index i in 0..N-1."),
+        _field("x", pa.float32(), "m", "Agent centre x coordinate p_i^t[0]."),
+        _field("y", pa.float32(), "m", "Agent centre y coordinate p_i^t[1]."),
+    ]
+)
+"""One row per (episode, step, agent) of the first ``evaluate.record_episodes`` episodes."""
+
+SCHEMAS: dict[str, pa.Schema] = {
+    "eval": EVAL_SCHEMA,
+    "train": TRAIN_SCHEMA,
+    "positions": POSITIONS_SCHEMA,
+}
+"""Table name -> schema (the glossary's section names)."""
+
+
+class SchemaError(ValueError):
+    """A table does not have the columns or types of its schema."""
+
+
+def describe(schema: pa.Schema) -> list[dict[str, str]]:
+    """The glossary rows of a schema: name, type, unit, definition.
+
+    Returns:
+        One dict per field, in schema order.
+    """
+    rows = []
+    for f in schema:
+        meta = {k.decode(): v.decode() for k, v in (f.metadata or {}).items()}
+        rows.append(
+            {"name": f.name, "type": str(f.type), "unit": meta["unit"],
+             "definition": meta["description"]}
+        )
+    return rows
+
+
+def glossary_markdown() -> str:
+    """The glossary tables of every schema as Markdown (the body of ``docs/METRICS.md``)."""
+    out = []
+    for name, schema in SCHEMAS.items():
+        out.append(f"## {name}\n")
+        out.append("| name | type | unit | definition |")
+        out.append("| --- | --- | --- | --- |")
+        for row in describe(schema):
+            out.append(f"| `{row['name']}` | {row['type']} | {row['unit']} | {row['definition']} |")
+        out.append("")
+    return "\n".join(out)
+
+
+def check_columns(names: Sequence[str], schema: pa.Schema, where: str) -> None:
+    """Raise :class:`SchemaError` unless ``names`` are exactly the schema's fields.
+
+    Args:
+        names: Column names found.
+        schema: Expected schema.
+        where: What the columns belong to (a file name), for the message.
+    """
+    missing = [n for n in schema.names if n not in names]
+    extra = [n for n in names if n not in schema.names]
+    if missing or extra:
+        raise SchemaError(f"{where}: missing columns {missing}, unexpected columns {extra}")
+
+
+def to_table(data: pd.DataFrame | pa.Table, schema: pa.Schema, where: str = "table") -> pa.Table:
+    """Conform rows to a schema: exact column set, schema order, safe casts.
+
+    Args:
+        data: The rows.
+        schema: Target schema (its field metadata travels with the result).
+        where: Name for error messages.
+
+    Raises:
+        SchemaError: On missing or extra columns or an unsafe cast.
+    """
+    names = list(data.columns) if isinstance(data, pd.DataFrame) else data.column_names
+    check_columns(names, schema, where)
+    if isinstance(data, pd.DataFrame):
+        data = pa.Table.from_pandas(data[schema.names], preserve_index=False)
+    data = data.select(schema.names).replace_schema_metadata(None)
+    try:
+        return data.cast(schema, safe=True)
+    except (pa.ArrowInvalid, pa.ArrowNotImplementedError) as err:
+        raise SchemaError(f"{where}: cannot cast to the schema: {err}") from None
+
+
+def write_table(
+    data: pd.DataFrame | pa.Table,
+    path: str | Path,
+    schema: pa.Schema,
+    meta: Mapping[str, str] | None = None,
+) -> Path:
+    """Conform ``data`` to ``schema`` and write it atomically with ``meta``.
+
+    Like :func:`swarmscale.io.write_parquet`, but the file's Arrow schema is
+    exactly ``schema`` (types and per-field descriptions), independent of how
+    pandas would infer it.
+
+    Args:
+        data: The rows.
+        path: Destination (parent directories are created).
+        schema: Target schema.
+        meta: String key-values for the file metadata (usually ``io.provenance``).
+    """
+    path = Path(path)
+    table = to_table(data, schema, where=str(path))
+    merged = dict(table.schema.metadata or {})
+    merged.update({k.encode(): str(v).encode() for k, v in (meta or {}).items()})
+    table = table.replace_schema_metadata(merged)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
+    try:
+        pq.write_table(table, tmp, compression="zstd")
+        os.replace(tmp, path)
+    finally:
+        tmp.unlink(missing_ok=True)
+    return path
+
+
+if __name__ == "__main__":
+    print(glossary_markdown())

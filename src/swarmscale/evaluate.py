@@ -1,0 +1,286 @@
+"""Zero-shot evaluation of one (task, variant, seed, N) job (Section 5.2).
+
+A job loads a trained policy (or builds a baseline), runs
+``evaluate.episodes`` greedy episodes with ``N`` agents in one VMAS batch with
+fully decentralised execution (Algorithm 2, :class:`DecentralisedPolicy`),
+and writes three files:
+
+* ``episodes.parquet``: one row per episode, :data:`~swarmscale.columns.EVAL_SCHEMA`;
+* ``positions.parquet``: every step (start state included) of the first
+  ``evaluate.record_episodes`` episodes, :data:`~swarmscale.columns.POSITIONS_SCHEMA`;
+* ``trajectories.mcap``: every episode, for Foxglove (:mod:`swarmscale.trajectories`).
+
+Episode seeds: episode ``e`` at size ``N`` starts from the seed
+``evaluate.seed + EPISODE_SEED_STRIDE * N + e`` (:func:`episode_seeds`),
+whatever the variant and training seed, so every policy of a task meets the
+same start states at a given (N, e). Start states do not depend on the task
+name either, only on the task's spawn distribution.
+
+Inputs are validated before any compute (swarm size, task, variant,
+checkpoint file, task and variant of the checkpoint), and the three outputs
+are first written under temporary names and renamed only when all are
+complete: an error leaves existing outputs untouched and creates none.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import logging
+import os
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+import torch
+from torch import Tensor
+
+from swarmscale.baselines import Policy, make_baseline
+from swarmscale.columns import EVAL_SCHEMA, POSITIONS_SCHEMA, write_table
+from swarmscale.config import BASELINES, ConfigError, EvalConfig, RunConfig, StudyConfig, TaskConfig
+from swarmscale.env import SwarmEnv
+from swarmscale.io import provenance
+from swarmscale.metrics import episode_metrics
+from swarmscale.trajectories import write_trajectories
+
+log = logging.getLogger(__name__)
+
+EPISODE_SEED_STRIDE = 10_000
+"""Seeds reserved per swarm size: episode e at size N has seed base + stride * N + e."""
+
+
+def episode_seeds(base: int, n_agents: int, episodes: int) -> list[int]:
+    """Start-state seeds of a job's episodes (the same for every variant and seed).
+
+    Raises:
+        ConfigError: If ``episodes`` exceeds :data:`EPISODE_SEED_STRIDE` (seeds
+            of neighbouring sizes would overlap).
+    """
+    if episodes > EPISODE_SEED_STRIDE:
+        raise ConfigError(
+            f"evaluate.episodes: at most {EPISODE_SEED_STRIDE} per job, got {episodes}"
+        )
+    return [int(base) + EPISODE_SEED_STRIDE * int(n_agents) + e for e in range(episodes)]
+
+
+@torch.no_grad()
+def rollout(
+    policy: Policy, task: TaskConfig, n_agents: int, seeds: list[int], k: int,
+    env: SwarmEnv | None = None,
+) -> tuple[Tensor, Tensor]:
+    """Run one batch of greedy episodes to ``task.max_steps``.
+
+    Args:
+        policy: Anything with ``act(obs, k)``.
+        task: The task.
+        n_agents: Swarm size N.
+        seeds: One start-state seed per episode (the batch size B).
+        k: Neighbours per agent, passed to the policy.
+        env: An existing environment of this task, size and batch to reuse.
+
+    Shapes:
+        output: positions (T + 1, B, N, 2) float32 with the start state at index 0,
+        rewards (T, B, N) float32
+    """
+    if env is None:
+        env = SwarmEnv(task, n_agents, num_envs=len(seeds))
+    obs = env.reset(seeds)
+    positions = [env.positions().clone()]
+    rewards = []
+    for _ in range(task.max_steps):
+        actions = policy.act(obs, k)
+        obs, reward = env.step(actions)
+        positions.append(env.positions().clone())
+        rewards.append(reward.clone())
+    return torch.stack(positions), torch.stack(rewards)
+
+
+def _sha256(path: Path) -> str:
+    h = hashlib.sha256()
+    with path.open("rb") as fh:
+        for block in iter(lambda: fh.read(1 << 20), b""):
+            h.update(block)
+    return h.hexdigest()
+
+
+def resolve_policy(
+    study: StudyConfig, task: str, variant: str, seed: int, policy_path: str | Path | None
+) -> tuple[Policy, RunConfig, dict[str, Any]]:
+    """The policy of a job, the run config its rows describe and provenance extras.
+
+    Learned variants load ``policy_path`` (task and variant checked by
+    :func:`swarmscale.checkpoint.load_policy`); baselines are built from the
+    registry with the study's default model and training config as identity.
+
+    Raises:
+        ConfigError: Unknown task or variant.
+        CheckpointError: Missing, unreadable or mismatched checkpoint (names the file).
+    """
+    if task not in study.task_configs:
+        raise ConfigError(f"task: {task!r} is not in study.tasks {study.tasks}")
+    if variant in BASELINES:
+        if policy_path:
+            log.warning("variant %s is a baseline; ignoring policy_path %s", variant, policy_path)
+        run = RunConfig(study.task_configs[task], study.model, study.train, variant, int(seed))
+        return make_baseline(variant, run.task, int(seed)), run, {"policy": variant}
+    if variant not in study.variant_overrides:
+        raise ConfigError(f"variant: unknown variant {variant!r}")
+    from swarmscale.checkpoint import CheckpointError, load_policy
+    from swarmscale.execute import DecentralisedPolicy
+
+    if not policy_path:
+        raise CheckpointError(f"variant {variant!r} needs a checkpoint; policy_path is empty")
+    path = Path(policy_path)
+    model, run, meta = load_policy(path, task=task, variant=variant)
+    if int(meta.get("seed", run.seed)) != int(seed):
+        raise CheckpointError(f"{path}: checkpoint is of seed {meta.get('seed')}, expected {seed}")
+    expected = study.run(task, variant, seed).hash
+    if meta.get("config_hash") != expected:
+        log.warning(
+            "%s: checkpoint config_hash %s differs from the current config's %s; "
+            "the rows describe the checkpoint's config", path, meta.get("config_hash"), expected,
+        )
+    extra = {
+        "policy": str(path), "policy_sha256": _sha256(path),
+        "policy_config_hash": meta.get("config_hash"),
+        "best_episode": meta.get("best_episode"), "val_return": meta.get("val_return"),
+    }
+    return DecentralisedPolicy(model), run, extra
+
+
+def identity(run: RunConfig) -> dict[str, Any]:
+    """The run-identity columns of every row of a job (baselines: aggregator none)."""
+    baseline = run.variant in BASELINES
+    return {
+        "task": run.task.name,
+        "variant": run.variant,
+        "seed": int(run.seed),
+        "k": int(run.model.k),
+        "layers": int(run.model.layers),
+        "aggregator": "none" if baseline else run.model.aggregator,
+        "n_train": int(run.train.n_agents),
+    }
+
+
+def episodes_frame(
+    run: RunConfig, n_agents: int, seeds: list[int], metrics: dict[str, Tensor]
+) -> pd.DataFrame:
+    """One EVAL_SCHEMA row per episode."""
+    b = len(seeds)
+    cols: dict[str, Any] = {k: [v] * b for k, v in identity(run).items()}
+    cols["n_agents"] = [int(n_agents)] * b
+    cols["episode"] = list(range(b))
+    cols["episode_seed"] = list(seeds)
+    for name, values in metrics.items():
+        cols[name] = values.numpy()
+    return pd.DataFrame(cols)
+
+
+def positions_frame(run: RunConfig, n_agents: int, positions: Tensor, record: int) -> pd.DataFrame:
+    """POSITIONS_SCHEMA rows of the first ``record`` episodes, ordered episode, step, agent.
+
+    Shapes:
+        positions: (T + 1, B, N, 2)
+    """
+    pos = positions[:, :record].numpy().astype(np.float32)  # (T+1, R, N, 2)
+    t1, r, n, _ = pos.shape
+    pos = pos.transpose(1, 0, 2, 3)  # (R, T+1, N, 2)
+    e, s, a = np.meshgrid(np.arange(r), np.arange(t1), np.arange(n), indexing="ij")
+    rows = r * t1 * n
+    return pd.DataFrame({
+        "task": [run.task.name] * rows,
+        "variant": [run.variant] * rows,
+        "seed": np.full(rows, int(run.seed), dtype=np.int64),
+        "n_agents": np.full(rows, int(n_agents), dtype=np.int64),
+        "episode": e.reshape(-1).astype(np.int64),
+        "step": s.reshape(-1).astype(np.int32),
+        "agent": a.reshape(-1).astype(np.int32),
+        "x": pos[..., 0].reshape(-1),
+        "y": pos[..., 1].reshape(-1),
+    })
+
+
+def _staging(path: Path) -> Path:
+    return path.with_name(f".{path.name}.staging{os.getpid()}")
+
+
+def evaluate(
+    study: StudyConfig,
+    task: str,
+    variant: str,
+    seed: int,
+    n_agents: int,
+    policy_path: str | Path | None,
+    episodes_path: str | Path,
+    positions_path: str | Path,
+    mcap_path: str | Path,
+    threads: int | None = 1,
+) -> pd.DataFrame:
+    """Evaluate one policy at one swarm size and write its three outputs.
+
+    Args:
+        study: The validated study config (task geometry, evaluation protocol).
+        task: Task name.
+        variant: Variant name (learned) or a baseline name.
+        seed: Training seed (baselines: the seed of the random baseline's generator).
+        n_agents: Evaluation swarm size N (>= 2).
+        policy_path: The ``policy.pt`` of a learned variant; None or empty for baselines.
+        episodes_path: Destination ``episodes.parquet``.
+        positions_path: Destination ``positions.parquet``.
+        mcap_path: Destination ``trajectories.mcap``.
+        threads: Torch intra-op threads (None: leave as is).
+
+    Returns:
+        The episodes table (as written).
+
+    Raises:
+        ValueError: N < 2 or other bad arguments (nothing written).
+        ConfigError: Unknown task or variant (nothing written).
+        CheckpointError: Missing or mismatched checkpoint, naming the file (nothing written).
+    """
+    n_agents = int(n_agents)
+    if n_agents < 2:
+        raise ValueError(f"n_agents: a swarm needs at least 2 agents, got {n_agents}")
+    outs = [Path(episodes_path), Path(positions_path), Path(mcap_path)]
+    if len(set(outs)) != 3:
+        raise ValueError(f"output paths must differ, got {[str(p) for p in outs]}")
+    ev: EvalConfig = study.evaluate
+    seeds = episode_seeds(ev.seed, n_agents, ev.episodes)
+    policy, run, extra = resolve_policy(study, task, variant, int(seed), policy_path)
+    if threads is not None:
+        torch.set_num_threads(int(threads))
+
+    log.info("evaluating %s/%s/seed=%s at N=%d: %d episodes", task, variant, seed, n_agents,
+             ev.episodes)
+    positions, rewards = rollout(policy, run.task, n_agents, seeds, run.model.k)
+    metrics = episode_metrics(positions, rewards, run.task, ev)
+    episodes = episodes_frame(run, n_agents, seeds, metrics)
+    record = min(ev.record_episodes, ev.episodes)
+    pos_df = positions_frame(run, n_agents, positions, record)
+
+    meta = provenance(
+        run.to_dict(), evaluate=dataclasses.asdict(ev), n_agents=n_agents,
+        episode_seeds=seeds, **extra,
+    )
+    staged = [_staging(p) for p in outs]
+    try:
+        write_table(episodes, staged[0], EVAL_SCHEMA, meta)
+        write_table(pos_df, staged[1], POSITIONS_SCHEMA, meta)
+        write_trajectories(
+            staged[2], positions.numpy(), dt=run.task.dt, agent_radius=run.task.agent_radius,
+            goal=run.task.goal, goal_radius=ev.goal_radius,
+            obstacle_center=run.task.obstacle_center, obstacle_radius=run.task.obstacle_radius,
+            metadata={
+                "task": task, "variant": variant, "seed": int(seed), "n_agents": n_agents,
+                "episodes": ev.episodes, "episode_seeds": seeds, "config": run.to_dict(),
+                "config_hash": run.hash, "evaluate": dataclasses.asdict(ev),
+                **{k: v for k, v in extra.items() if v is not None},
+            },
+        )
+        for src, dst in zip(staged, outs, strict=True):
+            os.replace(src, dst)
+    finally:
+        for src in staged:
+            src.unlink(missing_ok=True)
+    return episodes

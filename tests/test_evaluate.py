@@ -1,0 +1,153 @@
+"""Evaluation jobs: schema, determinism, bad inputs, aggregation."""
+
+
+import pandas as pd
+import pyarrow.parquet as pq
+import pytest
+import torch
+
+from swarmscale.aggregate import aggregate
+from swarmscale.checkpoint import CheckpointError, save_policy
+from swarmscale.columns import EVAL_SCHEMA, POSITIONS_SCHEMA, SchemaError
+from swarmscale.config import load_config, validate_config
+from swarmscale.evaluate import episode_seeds, evaluate
+from swarmscale.io import read_metadata
+from swarmscale.model import GraphQNetwork
+from swarmscale.trajectories import read_episode
+
+EPISODES, RECORD, STEPS = 3, 2, 4
+
+
+@pytest.fixture(scope="module")
+def study():
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    cfg = load_config([root / "config" / "config.yaml"])
+    cfg["env"]["max_steps"] = STEPS
+    cfg["evaluate"].update(episodes=EPISODES, record_episodes=RECORD)
+    return validate_config(cfg)
+
+
+@pytest.fixture(scope="module")
+def policy(study, tmp_path_factory):
+    run = study.run("obstacle_avoidance", "dgql", 0)
+    torch.manual_seed(0)
+    path = tmp_path_factory.mktemp("train") / "policy.pt"
+    save_policy(path, GraphQNetwork(run.model), run, best_episode=0, val_return=0.0)
+    return path
+
+
+def outputs(root):
+    return {
+        "episodes_path": root / "episodes.parquet",
+        "positions_path": root / "positions.parquet",
+        "mcap_path": root / "trajectories.mcap",
+    }
+
+
+def run_eval(study, root, variant="dgql", policy_path=None, n=5, task="obstacle_avoidance",
+             seed=0):
+    return evaluate(study, task, variant, seed, n, policy_path, **outputs(root))
+
+
+def test_outputs_schema_and_values(study, policy, tmp_path):
+    run_eval(study, tmp_path, policy_path=policy)
+    table = pq.read_table(tmp_path / "episodes.parquet")
+    assert table.schema.names == EVAL_SCHEMA.names
+    assert [f.type for f in table.schema] == [f.type for f in EVAL_SCHEMA]
+    df = table.to_pandas()
+    assert len(df) == EPISODES
+    assert (df.task == "obstacle_avoidance").all() and (df.variant == "dgql").all()
+    assert (df.n_agents == 5).all() and (df.k == 5).all() and (df.aggregator == "gat").all()
+    assert df.episode_seed.tolist() == episode_seeds(study.evaluate.seed, 5, EPISODES)
+    assert df.obstacle_contacts.notna().all()
+    pos = pq.read_table(tmp_path / "positions.parquet")
+    assert pos.schema.names == POSITIONS_SCHEMA.names
+    assert pos.num_rows == RECORD * (STEPS + 1) * 5
+    meta = read_metadata(tmp_path / "episodes.parquet")
+    assert "swarmscale.config_hash" in meta and "swarmscale.policy_sha256" in meta
+    # positions.parquet and the MCAP agree
+    mc = read_episode(tmp_path / "trajectories.mcap", 1)
+    pdf = pos.to_pandas()
+    ep1 = pdf[pdf.episode == 1].sort_values(["step", "agent"]).reset_index(drop=True)
+    assert (mc.x - ep1.x.astype(float)).abs().max() < 2e-6
+
+
+def test_deterministic(study, policy, tmp_path):
+    for name in ("a", "b"):
+        run_eval(study, tmp_path / name, policy_path=policy)
+    for f in ("episodes.parquet", "positions.parquet"):
+        a = pd.read_parquet(tmp_path / "a" / f)
+        b = pd.read_parquet(tmp_path / "b" / f)
+        pd.testing.assert_frame_equal(a, b)
+
+
+@pytest.mark.parametrize("variant", ["random", "greedy"])
+def test_baselines_same_start_states(study, policy, tmp_path, variant):
+    df = run_eval(study, tmp_path / variant, variant=variant, seed=3)
+    ref = run_eval(study, tmp_path / "dgql", policy_path=policy)
+    assert (df.aggregator == "none").all() and (df.variant == variant).all()
+    assert (df.seed == 3).all() and (df.n_train == study.train.n_agents).all()
+    assert df.episode_seed.tolist() == ref.episode_seed.tolist()
+    assert df.initial_distance.tolist() == ref.initial_distance.tolist()
+
+
+def test_go_to_position_nan_obstacle(study, tmp_path):
+    df = run_eval(study, tmp_path, variant="greedy", task="go_to_position")
+    assert df.obstacle_collisions.isna().all() and df.mean_min_obstacle_distance.isna().all()
+
+
+def assert_nothing_written(root):
+    assert not root.exists() or list(root.iterdir()) == []
+
+
+def test_n_below_two(study, policy, tmp_path):
+    with pytest.raises(ValueError, match="at least 2 agents"):
+        run_eval(study, tmp_path / "out", policy_path=policy, n=1)
+    assert_nothing_written(tmp_path / "out")
+
+
+def test_missing_checkpoint(study, tmp_path):
+    missing = tmp_path / "nope" / "policy.pt"
+    with pytest.raises(CheckpointError, match=str(missing)):
+        run_eval(study, tmp_path / "out", policy_path=missing)
+    assert_nothing_written(tmp_path / "out")
+
+
+def test_checkpoint_of_other_task(study, policy, tmp_path):
+    with pytest.raises(CheckpointError, match=rf"{policy}.*obstacle_avoidance"):
+        run_eval(study, tmp_path / "out", policy_path=policy, task="go_to_position")
+    assert_nothing_written(tmp_path / "out")
+
+
+def test_error_leaves_existing_outputs_untouched(study, policy, tmp_path):
+    run_eval(study, tmp_path, variant="greedy")
+    before = {p.name: p.read_bytes() for p in tmp_path.iterdir()}
+    with pytest.raises(CheckpointError):
+        run_eval(study, tmp_path, policy_path=tmp_path / "missing.pt")
+    assert {p.name: p.read_bytes() for p in tmp_path.iterdir()} == before
+
+
+def test_aggregate(study, policy, tmp_path):
+    paths = []
+    for variant in ("dgql", "greedy"):
+        run_eval(study, tmp_path / variant, variant=variant, policy_path=policy)
+        paths.append(tmp_path / variant / "episodes.parquet")
+    out = tmp_path / "tables" / "eval.parquet"
+    aggregate(paths, out, "eval")
+    df = pd.read_parquet(out)
+    assert len(df) == 2 * EPISODES and df.variant.tolist()[::EPISODES] == ["dgql", "greedy"]
+    meta = read_metadata(out)
+    assert "swarmscale.inputs" in meta and str(paths[0]) in meta["swarmscale.inputs"]
+    pos_paths = [tmp_path / v / "positions.parquet" for v in ("dgql", "greedy")]
+    aggregate(pos_paths, tmp_path / "tables" / "positions.parquet", "positions",
+              variants=["dgql"])
+    assert set(pd.read_parquet(tmp_path / "tables" / "positions.parquet").variant) == {"dgql"}
+    with pytest.raises(SchemaError, match="positions.parquet"):
+        aggregate(pos_paths[:1], tmp_path / "bad.parquet", "eval")
+    assert not (tmp_path / "bad.parquet").exists()
+
+
+def test_episode_seed_formula():
+    assert episode_seeds(1_000_000, 15, 3) == [1_150_000, 1_150_001, 1_150_002]
