@@ -70,3 +70,9 @@ def test_unknown_figure(tmp_path):
     with pytest.raises(KeyError, match="unknown"):
         figures.render("fig99", {}, tmp_path / "x")
     assert isinstance(pd.DataFrame(), pd.DataFrame)
+
+
+def test_fig1_uses_sweep_column(tmp_path):
+    b = bench_table()
+    b["sweep"] = ["n"] * 4 + ["d"] * 3 + ["k"] * 3 + ["n"] * 4 + ["d"] * 3 + ["k"] * 3
+    _assert_written(figures.fig1_cost(b, tmp_path / "cost"))

@@ -171,3 +171,26 @@ def test_mean_and_median_bootstrap():
     assert m.shape == (5,) and np.all(lo == 1) and np.all(hi == 1)
     med, lo, hi = stats.median_bootstrap_ci([1.0, 2.0, 3.0, np.nan], np.random.default_rng(0), 50)
     assert med == 2.0 and 1.0 <= lo <= hi <= 3.0
+
+
+def test_cluster_bootstrap_vectorised_matches_loop():
+    rng = np.random.default_rng(4)
+    sizes = np.array([15.0, 20.0, 25.0, 29.0])
+    scores = rng.normal(size=(5, 4)) + sizes * 0.05
+    idx = np.random.default_rng(8).integers(0, 5, size=(50, 5))
+    fast = stats._rowwise_spearman(np.broadcast_to(sizes, scores.shape)[idx].reshape(50, -1),
+                                   scores[idx].reshape(50, -1))
+    slow = np.array([stats._pooled_rho(sizes, scores[row]) for row in idx])
+    np.testing.assert_allclose(fast, slow, atol=1e-12)
+
+
+def test_iqm_bootstrap_nan_padded_equals_loop_definition():
+    scores = np.arange(12.0).reshape(3, 4)
+    ragged = scores.copy()
+    ragged[0, 3] = np.nan
+    a = stats.iqm_bootstrap_ci(scores, np.random.default_rng(2), n_boot=40)
+    b = stats.iqm_bootstrap_ci(ragged, np.random.default_rng(2), n_boot=40)
+    assert a[0] == pytest.approx(stats.iqm(scores)) and b[0] == pytest.approx(stats.iqm(ragged))
+    idx = np.random.default_rng(2).integers(0, 3, size=(40, 3))
+    loop = np.quantile([stats.iqm(scores[r]) for r in idx], [0.025, 0.975])
+    np.testing.assert_allclose(a[1:], loop)

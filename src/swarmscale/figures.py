@@ -50,6 +50,7 @@ TASKS = ("go_to_position", "obstacle_avoidance")
 TASK_LABELS = {"go_to_position": "Go to Position", "obstacle_avoidance": "Obstacle Avoidance"}
 BASELINES = ("random", "greedy")
 PAPER_VARIANT = "dgql"
+SWEEP_CODES = {"n_agents": "n", "hidden": "d", "k": "k"}  # bench.parquet ``sweep`` labels
 STYLE = Path(__file__).resolve().parents[2] / "report" / "swarmscale.mplstyle"
 DEFAULT_GEOMETRY = {
     "go_to_position": {"goal": (-0.8, 0.8), "obstacle_center": None, "obstacle_radius": None},
@@ -191,9 +192,11 @@ def fig1_cost(
 ) -> list[Path]:
     """bench: cost table rows; Figure 1, inference time vs N, vs d and vs k with the theory fit.
 
-    Each panel varies one of ``n_agents``, ``hidden`` (d), ``k`` and holds the
-    other two at their reference value (default: the most common value in the
-    table, i.e. the centre of the benchmark grid). Markers are the measured
+    Each panel varies one of ``n_agents``, ``hidden`` (d), ``k``: it takes the
+    rows of that sweep when the table has a ``sweep`` column (``n | d | k``),
+    else the rows where the other parameters (and ``layers``) sit at their
+    reference value (default: the most common value, the grid's centre).
+    Axes are log-log when the swept values span more than a factor 30. Markers are the measured
     median (IQR error bars), lines the fitted ``a * K (N d^2 + E d) + b``.
 
     Args:
@@ -229,11 +232,15 @@ def fig1_cost(
             if col not in bench.columns:
                 _note(ax, f"column {col} missing")
                 continue
-            mask = np.ones(len(bench), bool)
-            for other, _ in sweeps:
-                if other != col and other in bench.columns:
-                    mask &= (bench[other] == ref[other]).to_numpy()
-            sub = bench[mask]
+            if "sweep" in bench.columns:  # one-factor-at-a-time grid labels its rows
+                sub = bench[bench["sweep"] == SWEEP_CODES[col]]
+            else:
+                mask = np.ones(len(bench), bool)
+                for other in (*[o for o, _ in sweeps if o != col], "layers"):
+                    if other in bench.columns:
+                        mask &= (bench[other] == bench[other].mode().iloc[0]
+                                 if other not in ref else bench[other] == ref[other]).to_numpy()
+                sub = bench[mask]
             if sub[col].nunique() < 2:
                 _note(ax, f"no sweep over {col}")
                 continue
@@ -258,9 +265,13 @@ def fig1_cost(
                     a, b = float(f["fit_a"].iloc[0]), float(f["fit_b"].iloc[0])
                     ax.plot(g[col], (a * g["theory_cost"] + b) * 1e3, "-", color=color,
                             label=f"{name} theory fit")
+            if sub[col].max() / max(sub[col].min(), 1e-12) > 30:
+                ax.set_xscale("log")
+                ax.set_yscale("log")
             ax.set_xlabel(label)
             ax.set_ylabel("forward time (ms)")
-            fixed = ", ".join(f"{o}={ref[o]}" for o, _ in sweeps if o != col and o in ref)
+            fixed = ", ".join(f"{o}={sub[o].mode().iloc[0]}" for o, _ in sweeps
+                              if o != col and o in sub)
             ax.set_title(f"vs {label} ({fixed})")
         axes[0].legend(loc="upper left")
         fig.suptitle("Inference cost: measured vs K(N d^2 + E d)")

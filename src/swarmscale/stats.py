@@ -259,9 +259,24 @@ def spearman_cluster_bootstrap(
     rho = _pooled_rho(sizes, arr)
     n_seeds = arr.shape[0]
     idx = rng.integers(0, n_seeds, size=(int(n_boot), n_seeds))
-    boot = np.array([_pooled_rho(sizes, arr[row]) for row in idx])
+    if np.all(np.isfinite(arr)):
+        boot = _rowwise_spearman(np.broadcast_to(sizes, arr.shape)[idx].reshape(len(idx), -1),
+                                 arr[idx].reshape(len(idx), -1))
+    else:
+        boot = np.array([_pooled_rho(sizes, arr[row]) for row in idx])
     lo, hi = _percentile_ci(boot, level)
     return rho, lo, hi
+
+
+def _rowwise_spearman(x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """x, y: arrays (n_rows, n); Spearman's rho of each row pair (Pearson of average ranks)."""
+    rx = scipy.stats.rankdata(x, axis=1)
+    ry = scipy.stats.rankdata(y, axis=1)
+    rx = rx - rx.mean(axis=1, keepdims=True)
+    ry = ry - ry.mean(axis=1, keepdims=True)
+    den = np.sqrt((rx * rx).sum(axis=1) * (ry * ry).sum(axis=1))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return np.where(den > 0, (rx * ry).sum(axis=1) / den, np.nan)
 
 
 def hinge_mixedlm(
@@ -397,12 +412,15 @@ def a12_bootstrap_ci(
     if paired and x.size != y.size:
         raise ValueError(f"x and y: paired samples need equal lengths ({x.size} vs {y.size})")
     est = a12(x, y)
+    ix = rng.integers(0, x.size, size=(int(n_boot), x.size))
+    iy = ix if paired else rng.integers(0, y.size, size=(int(n_boot), y.size))
     boot = np.empty(int(n_boot))
-    for b in range(int(n_boot)):
-        ix = rng.integers(0, x.size, size=x.size)
-        iy = ix if paired else rng.integers(0, y.size, size=y.size)
-        diff = x[ix][:, None] - y[iy][None, :]
-        boot[b] = ((diff > 0).sum() + 0.5 * (diff == 0).sum()) / diff.size
+    chunk = max(1, 2_000_000 // (x.size * y.size))  # bound memory of the (b, n, m) block
+    for start in range(0, int(n_boot), chunk):
+        sl = slice(start, start + chunk)
+        diff = x[ix[sl]][:, :, None] - y[iy[sl]][:, None, :]
+        boot[sl] = ((diff > 0).sum(axis=(1, 2)) + 0.5 * (diff == 0).sum(axis=(1, 2))) / (
+            x.size * y.size)
     lo, hi = _percentile_ci(boot, level)
     return est, lo, hi
 
@@ -455,7 +473,10 @@ def iqm_bootstrap_ci(
     est = iqm(arr)
     n_seeds = arr.shape[0]
     idx = rng.integers(0, n_seeds, size=(int(n_boot), n_seeds))
-    boot = np.array([iqm(arr[row]) for row in idx])
+    if np.all(np.isfinite(arr)):  # vectorised: same values as the loop below
+        boot = scipy.stats.trim_mean(arr[idx].reshape(len(idx), -1), 0.25, axis=1)
+    else:
+        boot = np.array([iqm(arr[row]) for row in idx])
     lo, hi = _percentile_ci(boot, level)
     return est, lo, hi
 

@@ -1,0 +1,194 @@
+# Statistics, figures, report text and citable artefacts (issue 7).
+# Inputs: the aggregated tables results/tables/{train,eval,positions,bench}.parquet
+# (written by the aggregation rules of the other stages) and config["report"]:
+#   seed (bootstrap seed), n_boot, kde_sizes, trajectory_sizes, claims (claims.yaml path).
+# Logic: swarmscale.claims, swarmscale.figures, swarmscale.report.
+
+TABLES = {name: f"{RESULTS}/tables/{name}.parquet" for name in ("train", "eval", "positions", "bench")}
+FIGURE_NAMES = ("fig1_cost", "fig4_training", "fig5_scaling", "fig6_kde", "fig7_trajectories",
+                "fig_zero_shot")
+# Rules that write the tables (listed in MANIFEST.tsv as their producers).
+TABLE_RULES = {"train": "aggregate_train", "eval": "aggregate_eval",
+               "positions": "aggregate_positions", "bench": "aggregate_bench"}
+REPORT_TEXT = {
+    "claims_rst": f"{RESULTS}/report/claims.rst",
+    "claims_md": f"{RESULTS}/stats/claims.md",
+    "provenance": f"{RESULTS}/report/provenance.rst",
+}
+CAPTION_FACTS = [f"{RESULTS}/report/captions/{name}.rst" for name in FIGURE_NAMES]
+CLAIMS = f"{RESULTS}/stats/claims.parquet"
+CLAIMS_DETAIL = f"{RESULTS}/stats/claims_detail.parquet"
+MANIFEST = f"{RESULTS}/MANIFEST.tsv"
+ARCHIVE = f"{RESULTS}/archive/swarmscale-artefacts.tar.gz"
+
+
+def figure_files(name):
+    """The PDF and PNG of one figure."""
+    return [f"{RESULTS}/figures/{name}.pdf", f"{RESULTS}/figures/{name}.png"]
+
+
+def manifest_entries():
+    """Every artefact MANIFEST.tsv lists, mapped to the rule that writes it."""
+    entries = {path: TABLE_RULES[name] for name, path in TABLES.items()}
+    entries.update({CLAIMS: "stats_claims", CLAIMS_DETAIL: "stats_claims"})
+    for name in FIGURE_NAMES:
+        entries.update({path: f"figure_{name}" for path in figure_files(name)})
+    entries.update({path: "report_text" for path in [*REPORT_TEXT.values(), *CAPTION_FACTS]})
+    return entries
+
+
+def report_targets():
+    """Final targets of the report stage (for rule all)."""
+    return [CLAIMS, *[f for name in FIGURE_NAMES for f in figure_files(name)], MANIFEST, ARCHIVE]
+
+
+rule stats_claims:
+    input:
+        train=TABLES["train"],
+        eval=TABLES["eval"],
+        claims=config["report"]["claims"],
+    output:
+        claims=CLAIMS,
+        detail=CLAIMS_DETAIL,
+    log:
+        f"{RESULTS}/logs/report/stats_claims.log",
+    benchmark:
+        f"{RESULTS}/benchmarks/report/stats_claims.tsv"
+    params:
+        seed=config["report"]["seed"],
+        n_boot=config["report"]["n_boot"],
+    threads: 1
+    script:
+        "../scripts/stats.py"
+
+
+rule figure_fig1_cost:
+    input:
+        bench=TABLES["bench"],
+    output:
+        pdf=report(f"{RESULTS}/figures/fig1_cost.pdf", caption="../../report/captions/fig1_cost.rst", category="Cost"),
+        png=report(f"{RESULTS}/figures/fig1_cost.png", caption="../../report/captions/fig1_cost.rst", category="Cost"),
+    log:
+        f"{RESULTS}/logs/report/fig1_cost.log",
+    params:
+        figure="fig1_cost",
+    threads: 1
+    script:
+        "../scripts/figures.py"
+
+
+rule figure_fig4_training:
+    input:
+        train=TABLES["train"],
+    output:
+        pdf=report(f"{RESULTS}/figures/fig4_training.pdf", caption="../../report/captions/fig4_training.rst", category="Training"),
+        png=report(f"{RESULTS}/figures/fig4_training.png", caption="../../report/captions/fig4_training.rst", category="Training"),
+    log:
+        f"{RESULTS}/logs/report/fig4_training.log",
+    params:
+        figure="fig4_training",
+    threads: 1
+    script:
+        "../scripts/figures.py"
+
+
+rule figure_fig5_scaling:
+    input:
+        eval=TABLES["eval"],
+    output:
+        pdf=report(f"{RESULTS}/figures/fig5_scaling.pdf", caption="../../report/captions/fig5_scaling.rst", category="Zero-shot scaling"),
+        png=report(f"{RESULTS}/figures/fig5_scaling.png", caption="../../report/captions/fig5_scaling.rst", category="Zero-shot scaling"),
+    log:
+        f"{RESULTS}/logs/report/fig5_scaling.log",
+    params:
+        figure="fig5_scaling",
+    threads: 1
+    script:
+        "../scripts/figures.py"
+
+
+rule figure_fig6_kde:
+    input:
+        positions=TABLES["positions"],
+    output:
+        pdf=report(f"{RESULTS}/figures/fig6_kde.pdf", caption="../../report/captions/fig6_kde.rst", category="Zero-shot scaling"),
+        png=report(f"{RESULTS}/figures/fig6_kde.png", caption="../../report/captions/fig6_kde.rst", category="Zero-shot scaling"),
+    log:
+        f"{RESULTS}/logs/report/fig6_kde.log",
+    params:
+        figure="fig6_kde",
+    threads: 1
+    script:
+        "../scripts/figures.py"
+
+
+rule figure_fig7_trajectories:
+    input:
+        positions=TABLES["positions"],
+    output:
+        pdf=report(f"{RESULTS}/figures/fig7_trajectories.pdf", caption="../../report/captions/fig7_trajectories.rst", category="Zero-shot scaling"),
+        png=report(f"{RESULTS}/figures/fig7_trajectories.png", caption="../../report/captions/fig7_trajectories.rst", category="Zero-shot scaling"),
+    log:
+        f"{RESULTS}/logs/report/fig7_trajectories.log",
+    params:
+        figure="fig7_trajectories",
+    threads: 1
+    script:
+        "../scripts/figures.py"
+
+
+rule figure_fig_zero_shot:
+    input:
+        eval=TABLES["eval"],
+    output:
+        pdf=report(f"{RESULTS}/figures/fig_zero_shot.pdf", caption="../../report/captions/fig_zero_shot.rst", category="Zero-shot scaling"),
+        png=report(f"{RESULTS}/figures/fig_zero_shot.png", caption="../../report/captions/fig_zero_shot.rst", category="Zero-shot scaling"),
+    log:
+        f"{RESULTS}/logs/report/fig_zero_shot.log",
+    params:
+        figure="fig_zero_shot",
+    threads: 1
+    script:
+        "../scripts/figures.py"
+
+
+rule report_text:
+    input:
+        claims=CLAIMS,
+        **TABLES,
+    output:
+        **REPORT_TEXT,
+        captions=CAPTION_FACTS,
+    log:
+        f"{RESULTS}/logs/report/report_text.log",
+    params:
+        figures=list(FIGURE_NAMES),
+    threads: 1
+    script:
+        "../scripts/report_text.py"
+
+
+rule manifest:
+    input:
+        list(manifest_entries()),
+    output:
+        MANIFEST,
+    log:
+        f"{RESULTS}/logs/report/manifest.log",
+    params:
+        rules=manifest_entries(),
+    threads: 1
+    script:
+        "../scripts/manifest.py"
+
+
+rule archive:
+    input:
+        MANIFEST,
+    output:
+        ARCHIVE,
+    log:
+        f"{RESULTS}/logs/report/archive.log",
+    threads: 1
+    script:
+        "../scripts/archive.py"

@@ -1,0 +1,12 @@
+"""Snakemake adapter of the figure_* rules: one table -> results/figures/<name>.{pdf,png}."""
+
+import logging
+
+import pandas as pd
+
+from swarmscale.figures import render
+
+logging.basicConfig(filename=snakemake.log[0], filemode="w", level=logging.INFO)
+tables = {name: pd.read_parquet(path) for name, path in snakemake.input.items()}
+stem = snakemake.output.pdf.removesuffix(".pdf")
+render(snakemake.params.figure, tables, stem, snakemake.config)

@@ -1,0 +1,9 @@
+"""Snakemake adapter of rule manifest: every report artefact -> results/MANIFEST.tsv."""
+
+import logging
+
+from swarmscale.report import config_hash, write_manifest
+
+logging.basicConfig(filename=snakemake.log[0], filemode="w", level=logging.INFO)
+write_manifest(list(snakemake.input), dict(snakemake.params.rules), config_hash(snakemake.config),
+               snakemake.output[0])

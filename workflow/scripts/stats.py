@@ -1,0 +1,21 @@
+"""Snakemake adapter of rule stats_claims: tables + claims.yaml -> results/stats/claims.parquet."""
+
+import logging
+
+import pandas as pd
+
+from swarmscale.claims import write_claims
+from swarmscale.io import provenance
+
+logging.basicConfig(filename=snakemake.log[0], filemode="w", level=logging.INFO)
+tables = {"train": pd.read_parquet(snakemake.input.train),
+          "eval": pd.read_parquet(snakemake.input.eval)}
+write_claims(
+    snakemake.input.claims,
+    tables,
+    snakemake.output.claims,
+    seed=int(snakemake.params.seed),
+    n_boot=int(snakemake.params.n_boot),
+    detail_parquet=snakemake.output.detail,
+    metadata=provenance(snakemake.config),
+)
