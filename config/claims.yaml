@@ -191,6 +191,22 @@ claims:
     direction: less
     alpha: 0.05
 
+  - id: e5_obstacle_variability_shrinks
+    text: >-
+      "the reward for the Obstacle Avoidance task exhibits greater variability,
+      particularly during the mid-training phase ... Nonetheless, the eventual
+      reduction in standard deviation indicates that the model learns to balance
+      these competing objectives effectively."
+    source: Section 5.3.1; Figure 4
+    tasks: [obstacle_avoidance]
+    table: train
+    metric: collective_return
+    test: variability_shrinks    # across-seed SD per episode: last 10% of episodes < mid window
+    mid_window: [0.4, 0.6]       # fraction of training episodes
+    late_fraction: 0.1
+    direction: less
+    alpha: 0.05
+
   # ---------------------------------------------------------------- (f) wider berth
   - id: f_wider_berth_to_obstacle
     text: >-

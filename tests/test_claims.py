@@ -126,3 +126,17 @@ def test_bad_claims_document():
         claims.normalise_claims({"claims": [dict(id="z", text="t", tasks=["go_to_position"],
                                                  table="eval", metric="m", test="hinge",
                                                  direction="up")]})
+
+
+def test_variability_shrinks_on_planted_data():
+    tr = train_table(seeds=tuple(range(6)), episodes=100, onset=(20, 50))
+    oa = tr["task"] == "obstacle_avoidance"
+    # seeds learn at different times: large spread mid-training, none at the end
+    shift = tr.loc[oa, "seed"].to_numpy() * 4.0
+    ep = tr.loc[oa, "episode"].to_numpy()
+    tr.loc[oa, "collective_return"] = -100 + 80 / (1 + np.exp(-(ep - 50 - shift + 10) / 3))
+    doc = yaml.safe_load(CLAIMS_YAML.read_text())
+    doc["claims"] = [c for c in doc["claims"] if c["id"] == "e5_obstacle_variability_shrinks"]
+    summary, _ = claims.evaluate_claims(doc, {"train": tr}, seed=0, n_boot=50)
+    assert summary.loc[0, "verdict"] == "reproduced"
+    assert summary.loc[0, "effect"] < 0.2

@@ -27,6 +27,9 @@ Each claim names a test from :data:`TESTS`:
 ``trend_over_episodes``
     Per-seed Spearman rho of the metric vs training episode, one-sample
     Wilcoxon over seeds; effect = pooled rho with a seed-cluster bootstrap CI.
+``variability_shrinks``
+    Across-seed SD of the metric per training episode, late window vs the
+    mid-training window, one-sided Mann-Whitney; effect = A12.
 ``slope_vs_variants``
     Per-seed OLS slope of the metric on N for dgql and for each listed
     variant, one-sided Mann-Whitney per variant, Holm across variants.
@@ -584,7 +587,37 @@ def _test_slope_vs_variants(claim, task, tables, ctx) -> Outcome:
                    f"A12 P(slope {b['against']} > slope {base})", detail, rows=rows)
 
 
+def _test_variability_shrinks(claim, task, tables, ctx) -> Outcome:
+    direction = _one_sided(claim["direction"])
+    df = _rows(tables, claim, task, claim["variant"])
+    mat, episodes = _train_matrix(df, claim["metric"])
+    if mat.shape[0] < 3:
+        raise NotTestedError(f"variability across seeds needs >= 3 seeds, have {mat.shape[0]}")
+    sd = mat.std(axis=0, ddof=1).to_numpy()
+    n_ep = sd.size
+    mid_lo, mid_hi = claim.get("mid_window", (0.4, 0.6))
+    late = float(claim.get("late_fraction", 0.1))
+    mid = sd[int(mid_lo * n_ep):int(mid_hi * n_ep)]
+    end = sd[int((1 - late) * n_ep):]
+    mid, end = mid[np.isfinite(mid)], end[np.isfinite(end)]
+    if mid.size < 2 or end.size < 2:
+        raise NotTestedError(f"too few episodes ({n_ep}) for the mid and late windows")
+    res = scipy.stats.mannwhitneyu(end, mid, alternative=direction)
+    opp = scipy.stats.mannwhitneyu(end, mid, alternative=_opposite(direction))
+    eff, lo, hi = stats.a12_bootstrap_ci(end, mid, ctx.rng(claim["id"], task), ctx.n_boot)
+    detail = (
+        f"Across-seed SD of {claim['metric']} per episode ({mat.shape[0]} seeds): median "
+        f"{_fmt(float(np.median(mid)))} in the mid-training window (episodes "
+        f"{int(mid_lo * n_ep)}-{int(mid_hi * n_ep) - 1}) vs {_fmt(float(np.median(end)))} in the "
+        f"last {end.size} episodes; one-sided Mann-Whitney p = {_fmt(float(res.pvalue), 2)} "
+        "(episodes are autocorrelated, so this p-value is optimistic)."
+    )
+    return Outcome(float(res.statistic), float(res.pvalue), float(opp.pvalue), eff, lo, hi,
+                   "A12 P(late SD > mid SD)", detail)
+
+
 TESTS: dict[str, Callable[..., Outcome]] = {
+    "variability_shrinks": _test_variability_shrinks,
     "paired_per_n": _test_paired_per_n,
     "trend_over_n": _test_trend_over_n,
     "near_zero_per_n": _test_near_zero_per_n,

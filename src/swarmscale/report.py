@@ -68,7 +68,8 @@ PAPER_DOI = "10.3390/ai6110282"
 FIGURE_CLAIMS: dict[str, tuple[str, ...]] = {
     "fig1_cost": (),
     "fig4_training": ("e1_learning_onset_go_to_position", "e2_learning_onset_obstacle",
-                      "e3_return_increases", "e4_loss_decreases"),
+                      "e3_return_increases", "e4_loss_decreases",
+                      "e5_obstacle_variability_shrinks"),
     "fig5_scaling": ("a1_functional_vs_random", "a2_functional_vs_start",
                      "b_distance_increases_with_n", "c1_near_zero_contacts",
                      "c2_near_zero_paper_count", "d_degradation_accelerates"),
