@@ -54,6 +54,8 @@ default-resources:
   cpus_per_task: threads
   # slurm_partition: debug
 
+# Per rule; names not in the DAG are ignored by Snakemake, so keep these in
+# step with workflow/rules/*.smk (a rule's own resources: are overridden here).
 set-resources:
   train:
     runtime: 120
@@ -86,12 +88,21 @@ set-resources:
   aggregate_bench:
     runtime: 10
     mem_mb: 1000
-  stats:
+  ablation_group:
+    runtime: 15
+    mem_mb: 2000
+  # Statistics of the paper's claims (bootstraps, mixed models).
+  stats_claims: &report_job
     runtime: 30
     mem_mb: 2000
-  figures:
-    runtime: 20
-    mem_mb: 2000
+  # One job per figure; all sized alike.
+  figure_fig1_cost: *report_job
+  figure_fig4_training: *report_job
+  figure_fig5_scaling: *report_job
+  figure_fig6_kde: *report_job
+  figure_fig7_trajectories: *report_job
+  figure_fig_zero_shot: *report_job
+  report_text: *report_job
   manifest:
     runtime: 10
     mem_mb: 1000
