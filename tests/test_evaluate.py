@@ -151,3 +151,28 @@ def test_aggregate(study, policy, tmp_path):
 
 def test_episode_seed_formula():
     assert episode_seeds(1_000_000, 15, 3) == [1_150_000, 1_150_001, 1_150_002]
+
+
+def test_evaluate_sizes_equals_one_job_per_size(study, policy, tmp_path):
+    from swarmscale.evaluate import evaluate_sizes
+
+    outs = {n: tuple(outputs(tmp_path / "group" / str(n)).values()) for n in (4, 6)}
+    for paths in outs.values():
+        paths[0].parent.mkdir(parents=True)
+    evaluate_sizes(study, "obstacle_avoidance", "dgql", 0, outs, policy)
+    for n in (4, 6):
+        run_eval(study, tmp_path / "single" / str(n), policy_path=policy, n=n)
+        for f in ("episodes.parquet", "positions.parquet"):
+            pd.testing.assert_frame_equal(
+                pd.read_parquet(tmp_path / "group" / str(n) / f),
+                pd.read_parquet(tmp_path / "single" / str(n) / f),
+            )
+
+
+def test_evaluate_sizes_validates_every_size_first(study, policy, tmp_path):
+    from swarmscale.evaluate import evaluate_sizes
+
+    outs = {n: tuple(outputs(tmp_path / str(n)).values()) for n in (4, 1)}
+    with pytest.raises(ValueError, match=r"at least 2 agents, got \[1\]"):
+        evaluate_sizes(study, "obstacle_avoidance", "dgql", 0, outs, policy)
+    assert list(tmp_path.iterdir()) == []

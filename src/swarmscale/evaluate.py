@@ -16,6 +16,10 @@ whatever the variant and training seed, so every policy of a task meets the
 same start states at a given (N, e). Start states do not depend on the task
 name either, only on the task's spawn distribution.
 
+:func:`evaluate_sizes` does the same for several sizes of one policy in one
+process (identical files; the per-job imports and checkpoint load are paid
+once).
+
 Inputs are validated before any compute (swarm size, task, variant,
 checkpoint file, task and variant of the checkpoint), and the three outputs
 are first written under temporary names and renamed only when all are
@@ -205,6 +209,103 @@ def _staging(path: Path) -> Path:
     return path.with_name(f".{path.name}.staging{os.getpid()}")
 
 
+def _check_sizes(sizes: list[int]) -> None:
+    bad = [n for n in sizes if n < 2]
+    if bad:
+        raise ValueError(f"n_agents: a swarm needs at least 2 agents, got {bad}")
+    if len(set(sizes)) != len(sizes):
+        raise ValueError(f"n_agents: duplicate swarm sizes in {sizes}")
+
+
+def _write_outputs(
+    run: RunConfig, ev: EvalConfig, n_agents: int, seeds: list[int], positions: Tensor,
+    episodes: pd.DataFrame, extra: dict[str, Any], outs: list[Path],
+) -> None:
+    """Stage the three outputs of one size under temporary names, then rename all three."""
+    record = min(ev.record_episodes, ev.episodes)
+    pos_df = positions_frame(run, n_agents, positions, record)
+    meta = provenance(
+        run.to_dict(), evaluate=dataclasses.asdict(ev), n_agents=n_agents,
+        episode_seeds=seeds, **extra,
+    )
+    staged = [_staging(p) for p in outs]
+    try:
+        write_table(episodes, staged[0], EVAL_SCHEMA, meta)
+        write_table(pos_df, staged[1], POSITIONS_SCHEMA, meta)
+        write_trajectories(
+            staged[2], positions.numpy(), dt=run.task.dt, agent_radius=run.task.agent_radius,
+            goal=run.task.goal, goal_radius=ev.goal_radius,
+            obstacle_center=run.task.obstacle_center, obstacle_radius=run.task.obstacle_radius,
+            metadata={
+                "task": run.task.name, "variant": run.variant, "seed": int(run.seed),
+                "n_agents": n_agents, "episodes": ev.episodes, "episode_seeds": seeds,
+                "config": run.to_dict(), "config_hash": run.hash,
+                "evaluate": dataclasses.asdict(ev),
+                **{k: v for k, v in extra.items() if v is not None},
+            },
+        )
+        for src, dst in zip(staged, outs, strict=True):
+            os.replace(src, dst)
+    finally:
+        for src in staged:
+            src.unlink(missing_ok=True)
+
+
+def evaluate_sizes(
+    study: StudyConfig,
+    task: str,
+    variant: str,
+    seed: int,
+    outputs: dict[int, tuple[str | Path, str | Path, str | Path]],
+    policy_path: str | Path | None,
+    threads: int | None = 1,
+) -> dict[int, pd.DataFrame]:
+    """Evaluate one policy at several swarm sizes in one process.
+
+    The same as calling :func:`evaluate` once per size (identical files), but
+    the imports, the config validation and the checkpoint load are paid once:
+    the per-job fixed cost dominates a one-size job (see
+    :mod:`swarmscale.bench_eval`).
+
+    Args:
+        study: The validated study config.
+        task: Task name.
+        variant: Variant name (learned) or a baseline name.
+        seed: Training seed.
+        outputs: Swarm size N -> (episodes.parquet, positions.parquet, trajectories.mcap).
+        policy_path: The checkpoint of a learned variant; None or empty for baselines.
+        threads: Torch intra-op threads (None: leave as is).
+
+    Returns:
+        Swarm size -> its episodes table (as written).
+
+    Raises:
+        ValueError, ConfigError, CheckpointError: On bad inputs, before any
+            compute and before anything is written.
+    """
+    sizes = [int(n) for n in outputs]
+    _check_sizes(sizes)
+    outs = {int(n): [Path(p) for p in paths] for n, paths in outputs.items()}
+    every = [p for paths in outs.values() for p in paths]
+    if any(len(paths) != 3 for paths in outs.values()) or len(set(every)) != len(every):
+        raise ValueError("outputs: need three distinct paths per swarm size")
+    ev: EvalConfig = study.evaluate
+    seeds = {n: episode_seeds(ev.seed, n, ev.episodes) for n in sizes}
+    policy, run, extra = resolve_policy(study, task, variant, int(seed), policy_path)
+    if threads is not None:
+        torch.set_num_threads(int(threads))
+    results = {}
+    for n in sizes:
+        log.info("evaluating %s/%s/seed=%s at N=%d: %d episodes", task, variant, seed, n,
+                 ev.episodes)
+        positions, rewards = rollout(policy, run.task, n, seeds[n], run.model.k)
+        metrics = episode_metrics(positions, rewards, run.task, ev)
+        episodes = episodes_frame(run, n, seeds[n], metrics)
+        _write_outputs(run, ev, n, seeds[n], positions, episodes, extra, outs[n])
+        results[n] = episodes
+    return results
+
+
 def evaluate(
     study: StudyConfig,
     task: str,
@@ -239,48 +340,9 @@ def evaluate(
         ConfigError: Unknown task or variant (nothing written).
         CheckpointError: Missing or mismatched checkpoint, naming the file (nothing written).
     """
-    n_agents = int(n_agents)
-    if n_agents < 2:
-        raise ValueError(f"n_agents: a swarm needs at least 2 agents, got {n_agents}")
-    outs = [Path(episodes_path), Path(positions_path), Path(mcap_path)]
-    if len(set(outs)) != 3:
-        raise ValueError(f"output paths must differ, got {[str(p) for p in outs]}")
-    ev: EvalConfig = study.evaluate
-    seeds = episode_seeds(ev.seed, n_agents, ev.episodes)
-    policy, run, extra = resolve_policy(study, task, variant, int(seed), policy_path)
-    if threads is not None:
-        torch.set_num_threads(int(threads))
-
-    log.info("evaluating %s/%s/seed=%s at N=%d: %d episodes", task, variant, seed, n_agents,
-             ev.episodes)
-    positions, rewards = rollout(policy, run.task, n_agents, seeds, run.model.k)
-    metrics = episode_metrics(positions, rewards, run.task, ev)
-    episodes = episodes_frame(run, n_agents, seeds, metrics)
-    record = min(ev.record_episodes, ev.episodes)
-    pos_df = positions_frame(run, n_agents, positions, record)
-
-    meta = provenance(
-        run.to_dict(), evaluate=dataclasses.asdict(ev), n_agents=n_agents,
-        episode_seeds=seeds, **extra,
+    n = int(n_agents)
+    out = evaluate_sizes(
+        study, task, variant, seed, {n: (episodes_path, positions_path, mcap_path)},
+        policy_path, threads,
     )
-    staged = [_staging(p) for p in outs]
-    try:
-        write_table(episodes, staged[0], EVAL_SCHEMA, meta)
-        write_table(pos_df, staged[1], POSITIONS_SCHEMA, meta)
-        write_trajectories(
-            staged[2], positions.numpy(), dt=run.task.dt, agent_radius=run.task.agent_radius,
-            goal=run.task.goal, goal_radius=ev.goal_radius,
-            obstacle_center=run.task.obstacle_center, obstacle_radius=run.task.obstacle_radius,
-            metadata={
-                "task": task, "variant": variant, "seed": int(seed), "n_agents": n_agents,
-                "episodes": ev.episodes, "episode_seeds": seeds, "config": run.to_dict(),
-                "config_hash": run.hash, "evaluate": dataclasses.asdict(ev),
-                **{k: v for k, v in extra.items() if v is not None},
-            },
-        )
-        for src, dst in zip(staged, outs, strict=True):
-            os.replace(src, dst)
-    finally:
-        for src in staged:
-            src.unlink(missing_ok=True)
-    return episodes
+    return out[n]

@@ -482,9 +482,16 @@ def write_trajectories(
 
     Returns:
         The destination path.
+
+    Raises:
+        ValueError: On a bad shape or non-finite positions (nothing written).
     """
     path = Path(path)
     pos = np.round(np.asarray(positions, dtype=np.float64), 6)
+    if pos.ndim != 4 or pos.shape[-1] != 2:
+        raise ValueError(f"positions: expected (T + 1, B, N, 2), got {pos.shape}")
+    if not np.isfinite(pos).all():
+        raise ValueError("positions: non-finite values cannot be written as JSON")
     steps, episodes, n = pos.shape[0] - 1, pos.shape[1], pos.shape[2]
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
@@ -530,9 +537,11 @@ def write_trajectories(
                         body = f'{{"deletions":[],"entities":[{agents}]}}'
                     writer.add_message(scene, log_time=ns, publish_time=ns, sequence=seq,
                                        data=body.encode())
-                    st = {"episode": e, "step": t, "t": round(t * dt, 9), "x": xs[t], "y": ys[t]}
+                    x_txt, y_txt = ",".join(map(repr, xs[t])), ",".join(map(repr, ys[t]))
+                    st = (f'{{"episode":{e},"step":{t},"t":{round(t * dt, 9)!r},'
+                          f'"x":[{x_txt}],"y":[{y_txt}]}}')
                     writer.add_message(state, log_time=ns, publish_time=ns, sequence=seq,
-                                       data=json.dumps(st, separators=(",", ":")).encode())
+                                       data=st.encode())
                     seq += 1
             writer.finish()
         os.replace(tmp, path)
