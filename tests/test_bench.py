@@ -17,7 +17,7 @@ from swarmscale.model import GraphQNetwork
 TINY = dict(
     n_agents=(10, 20), hidden=(8,), k=(1, 2), layers=(1,), base_n_agents=10,
     decentralised_n=(10, 20), max_agents_timed=4, min_run_time=0.002, min_repeats=2,
-    warmup=0, devices=("cpu",),
+    warmup=0, rounds=1, batch_agents=16, devices=("cpu",),
 )
 
 
@@ -91,7 +91,7 @@ def test_benchmark_graph_is_the_knn_graph():
 
 
 @pytest.mark.parametrize("aggregator", ["gat", "gcn", "sage"])
-def test_ego_step_picks_the_centralised_action(aggregator):
+def test_ego_steps_pick_the_centralised_actions(aggregator):
     torch.manual_seed(2)
     net = GraphQNetwork(ModelConfig(aggregator=aggregator, hidden=8, layers=2, k=3)).eval()
     pos, nbr = bench.benchmark_graph(12, 3, seed=1)
@@ -102,8 +102,11 @@ def test_ego_step_picks_the_centralised_action(aggregator):
         hs = bench._layer_inputs(net, obs[0], edge_index)
         step = bench.ego_step_fn(DecentralisedPolicy(net), hs, nbr, range(12))
         got = torch.cat([step().view(1) for _ in range(12)])
+        many = torch.tensor([3, 3, 0, 11, 5])
+        batched = bench.ego_batch_fn(DecentralisedPolicy(net), hs, nbr, many)()
     want = centralised_q(net, obs, 3)[0].argmax(-1)
     assert torch.equal(got, want)
+    assert torch.equal(batched[0], want[many])
 
 
 @pytest.fixture(scope="module")
@@ -116,15 +119,17 @@ def test_tiny_grid_table(tiny_table):
     df = tiny_table
     assert list(df.columns) == list(bench.COLUMNS)
     assert set(df.path) == {"centralised", "decentralised"}
-    assert set(df.method) == {"batched", "swarm", "act", "ego"}
+    assert set(df.method) == {"batched", "swarm", "act", "ego", "ego_batch"}
     assert set(df.sweep) == {"n", "d", "k", "K"}
     assert (df.device == "cpu").all() and (df.threads == 1).all()
-    assert (df.median_s > 0).all() and (df.iqr_s >= 0).all() and (df.n_repeats >= 2).all()
+    assert (df.median_s > 0).all() and (df.iqr_s >= 0).all() and (df.n_repeats >= 1).all()
     # 6 grid rows per method (act: every N here is in decentralised_n).
-    assert df.groupby("method").size().to_dict() == {"act": 6, "batched": 6, "ego": 6, "swarm": 6}
-    whole = df[df.method != "ego"]
+    assert df.groupby("method").size().to_dict() == {
+        "act": 6, "batched": 6, "ego": 6, "ego_batch": 6, "swarm": 6}
+    whole = df[~df.method.isin(["ego", "ego_batch"])]
     assert (whole.agents_timed == whole.n_agents).all()
     assert (df[df.method == "ego"].agents_timed == 1).all()
+    assert (df[df.method == "ego_batch"].agents_timed == 16).all()
     assert np.allclose(df.per_agent_s, df.median_s / df.agents_timed)
     kk = np.minimum(df.k, df.n_agents - 1)
     assert (df.n_edges == df.agents_timed * kk).all()
@@ -145,7 +150,7 @@ def test_tiny_grid_table(tiny_table):
 
 def test_summary_and_output(tiny_table, tmp_path):
     summary = bench.summarise(tiny_table)
-    assert set(summary["per_agent_ratio"]) == {"ego", "swarm", "act"}
+    assert set(summary["per_agent_ratio"]) == {"ego", "ego_batch", "swarm", "act"}
     assert math.isfinite(summary["r2_time_vs_n"])
     text = bench.format_summary(summary)
     assert "R^2" in text and "agents/s" in text

@@ -28,10 +28,20 @@ decentralised ``ego``          one agent's Algorithm 2 step: receive its kk
                                update on a single ego-graph), head, argmax;
                                the call cycles over up to
                                ``bench.max_agents_timed`` sampled agents
+decentralised ``ego_batch``    the same step for ``bench.batch_agents`` agents
+                               drawn with replacement (the same count for
+                               every N), vectorised as independent
+                               ego-graphs: the per-call overhead is amortised,
+                               so its per-agent time shows whether the
+                               per-agent arithmetic and memory traffic grow
+                               with N
 ============  ===============  ===============================================
 
 ``median_s`` and ``iqr_s`` are per timed call; ``per_agent_s = median_s /
-agents_timed`` (``agents_timed`` = N for whole-swarm calls, 1 for ``ego``).
+agents_timed`` (``agents_timed`` = N for whole-swarm calls, 1 for ``ego``,
+``batch_agents`` for ``ego_batch``). On cpu the thread's CPU time is measured
+too (``cpu_median_s``): on a machine shared with other jobs it excludes the
+time the benchmark is descheduled.
 ``theory_cost = K (|V| d^2 + |E| d)`` with |V|, |E| the agents updated and
 edges used by the timed call (``ego``: 1 and kk).
 
@@ -58,12 +68,16 @@ Communication per agent per step: the formula columns (``messages_per_agent
 payload: round 1 sends the raw observation (6 floats, not d) and GCN adds the
 sender's degree (one float), see :func:`counted_bytes_formula`.
 
-Timing: :class:`torch.utils.benchmark.Timer` ``blocked_autorange`` with
-``min_run_time`` after ``warmup`` untimed calls, topped up with single-call
-measurements to at least ``min_repeats`` values; median and interquartile
-range over the measured blocks, under :func:`torch.inference_mode`, with
-``threads`` torch threads (the rule's ``threads``), on CPU and on CUDA when
-available and listed in ``bench.devices``.
+Timing: every case is prepared and warmed up (``warmup`` untimed calls), then
+the whole grid is measured in ``rounds`` interleaved rounds, so that a burst
+of load from other jobs spreads over the grid instead of biasing one point.
+Per round and clock a case gets :class:`torch.utils.benchmark.Timer`
+``blocked_autorange(min_run_time)``; a call slower than ``min_run_time`` gets
+single calls instead (``min_repeats`` over all rounds, within
+``max_run_time``). Median and interquartile range over the pooled blocks,
+under :func:`torch.inference_mode`, with ``threads`` torch threads (the
+rule's ``threads``), on CPU and on CUDA when available and listed in
+``bench.devices``.
 """
 
 from __future__ import annotations
@@ -74,6 +88,7 @@ import itertools
 import logging
 import os
 import platform
+import time
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass
@@ -101,7 +116,8 @@ SWEEPS = ("n", "d", "k", "K")
 
 COLUMNS: dict[str, str] = {
     "path": "centralised (batched PyG forward) or decentralised (Algorithm 2)",
-    "method": "batched | swarm (sensing excluded) | act (sensing included) | ego (one agent)",
+    "method": "batched | swarm (sensing excluded) | act (sensing included) | ego (one agent) | "
+              "ego_batch (batch_agents agents' ego steps at once)",
     "device": "cpu or cuda",
     "n_agents": "swarm size N (agents)",
     "hidden": "message-passing width d (and head width when tie_head_width)",
@@ -111,10 +127,13 @@ COLUMNS: dict[str, str] = {
     "sweep": "axis this row belongs to: n | d | k | K",
     "median_s": "median wall time of one timed call (s)",
     "iqr_s": "interquartile range of the per-call times (s)",
-    "n_repeats": "measured blocks behind median_s and iqr_s",
+    "min_s": "fastest measured block's per-call wall time (s)",
+    "cpu_median_s": "median per-call CPU time of the calling thread (s; NaN on cuda)",
+    "cpu_iqr_s": "interquartile range of the per-call CPU times (s)",
+    "n_repeats": "measured blocks behind median_s and iqr_s (pooled over rounds)",
     "per_agent_s": "median_s / agents_timed (s per agent)",
-    "agents_timed": "agents one timed call computes (N, or 1 for ego)",
-    "agents_sampled": "distinct agents the ego call cycles over (N for whole-swarm calls)",
+    "agents_timed": "agents one timed call computes (N; 1 for ego; batch_agents for ego_batch)",
+    "agents_sampled": "distinct agents drawn (ego: cycled over; ego_batch: at most N; else N)",
     "n_edges": "edges used by one timed call (agents_timed * kk)",
     "theory_cost": "K (|V| d^2 + |E| d) of the timed call (multiply-adds, up to a constant)",
     "messages_per_agent": "formula K kk (messages received per agent per step)",
@@ -154,12 +173,18 @@ class BenchConfig:
     """Swarm sizes at which the end-to-end ``act`` (with its O(N^2) sensing) is also timed."""
     max_agents_timed: int = 256
     """Agents the single-agent ``ego`` measurement cycles over (sampled without replacement)."""
-    min_run_time: float = 0.2
-    """Seconds of measurement per configuration and method (``blocked_autorange``)."""
-    min_repeats: int = 5
-    """At least this many measured blocks (slow calls are topped up one call at a time)."""
+    batch_agents: int = 4096
+    """Agents of one ``ego_batch`` call (sampled with replacement, so the same for every N)."""
+    min_run_time: float = 0.05
+    """Seconds of measurement per case, round and clock (``blocked_autorange``)."""
+    max_run_time: float = 10.0
+    """Seconds of measurement at most per case for calls slower than ``min_run_time``."""
+    min_repeats: int = 3
+    """Calls per case, over all rounds, for calls slower than ``min_run_time`` (budget allowing)."""
+    rounds: int = 5
+    """Interleaved measurement rounds over the whole grid (times are pooled)."""
     warmup: int = 2
-    """Untimed calls before measuring."""
+    """Untimed calls per case before the first round."""
     devices: tuple[str, ...] = ("cpu", "cuda")
     """Devices to time; cuda is skipped when unavailable."""
     seed: int = 0
@@ -184,13 +209,14 @@ class BenchConfig:
                 raise ConfigError(f"bench.{key}: swarm sizes must be >= 2, got {bad}")
         if self.base_n_agents < 2:
             raise ConfigError(f"bench.base_n_agents: must be >= 2, got {self.base_n_agents}")
-        for key in ("max_agents_timed", "min_repeats"):
+        for key in ("max_agents_timed", "batch_agents", "min_repeats", "rounds"):
             if getattr(self, key) < 1:
                 raise ConfigError(f"bench.{key}: must be >= 1, got {getattr(self, key)}")
         if self.warmup < 0:
             raise ConfigError(f"bench.warmup: must be >= 0, got {self.warmup}")
-        if self.min_run_time <= 0:
-            raise ConfigError(f"bench.min_run_time: must be > 0, got {self.min_run_time}")
+        for key in ("min_run_time", "max_run_time"):
+            if getattr(self, key) <= 0:
+                raise ConfigError(f"bench.{key}: must be > 0, got {getattr(self, key)}")
         bad = [d for d in self.devices if d not in ("cpu", "cuda")]
         if bad:
             raise ConfigError(f"bench.devices: unknown device(s) {bad}; expected cpu or cuda")
@@ -214,8 +240,10 @@ QUICK = {
     "base_n_agents": 20,
     "decentralised_n": [10, 20, 40],
     "max_agents_timed": 8,
-    "min_run_time": 0.01,
-    "min_repeats": 3,
+    "batch_agents": 64,
+    "min_run_time": 0.005,
+    "min_repeats": 2,
+    "rounds": 2,
     "warmup": 1,
 }
 """Overrides of ``--quick``: a tiny grid that runs in seconds."""
@@ -326,28 +354,123 @@ class Timing:
     """Median and interquartile range of the per-call times of one measurement."""
 
     median_s: float
-    """Median per-call time (s)."""
+    """Median per-call wall time (s)."""
     iqr_s: float
-    """Interquartile range of the per-call times (s)."""
+    """Interquartile range of the per-call wall times (s)."""
     n_repeats: int
-    """Measured blocks."""
+    """Measured blocks (pooled over rounds)."""
+    min_s: float = float("nan")
+    """Fastest block's per-call wall time (s)."""
+    cpu_median_s: float = float("nan")
+    """Median per-call CPU time of the calling thread (s; NaN on cuda)."""
+    cpu_iqr_s: float = float("nan")
+    """Interquartile range of the per-call CPU times (s)."""
+
+    @classmethod
+    def from_times(cls, wall: Sequence[float], cpu: Sequence[float] = ()) -> Timing:
+        """Summarise pooled per-call times (``cpu`` may be empty)."""
+        w = np.asarray(wall, dtype=np.float64)
+        q1, med, q3 = np.percentile(w, [25, 50, 75])
+        c1 = cm = c3 = float("nan")
+        if len(cpu):
+            c1, cm, c3 = np.percentile(np.asarray(cpu, dtype=np.float64), [25, 50, 75])
+        return cls(float(med), float(q3 - q1), int(w.size), float(w.min()), float(cm),
+                   float(c3 - c1))
 
 
-def measure(fn: Callable[[], Any], *, min_run_time: float, min_repeats: int, warmup: int,
-            threads: int) -> Timing:
-    """Time ``fn()`` with ``Timer.blocked_autorange`` after ``warmup`` calls.
+def _sync(device: str) -> None:
+    if device == "cuda":
+        torch.cuda.synchronize()
 
-    Blocks are topped up with single-call measurements to at least ``min_repeats``.
+
+class _Case:
+    """One (configuration, device, method) to time, measured in rounds."""
+
+    def __init__(self, fn: Callable[[], Any], device: str, label: str):
+        self.fn = fn
+        self.device = device
+        self.label = label
+        self.wall: list[float] = []
+        self.cpu: list[float] = []
+        self.call_s = 0.0
+
+    def warm(self, warmup: int, slow_s: float = float("inf")) -> None:
+        """Run up to ``max(warmup, 1)`` untimed calls; the last one estimates the call time.
+
+        A call slower than ``slow_s`` is its own warm-up (no further calls).
+        """
+        for _ in range(max(warmup, 1)):
+            t0 = time.perf_counter()
+            self.fn()
+            _sync(self.device)
+            self.call_s = time.perf_counter() - t0
+            if self.call_s > slow_s:
+                break
+
+    def measure_round(self, *, min_run_time: float, max_run_time: float, calls: int,
+                      per_round: int, threads: int) -> None:
+        """Add one round of wall (and, on cpu, thread CPU) times.
+
+        Fast calls: ``Timer.blocked_autorange(min_run_time)`` once per clock. Calls
+        slower than ``min_run_time``: single calls timed on both clocks at once,
+        ``per_round`` of them (at most what fits ``max_run_time``, at least one)
+        until the case has ``calls`` in all, then none.
+        """
+        if self.call_s <= min_run_time:
+            glb = {"fn": self.fn}
+            wall = Timer(stmt="fn()", globals=glb, num_threads=threads)
+            self.wall += wall.blocked_autorange(min_run_time=min_run_time).times
+            if self.device == "cpu":
+                cpu = Timer(stmt="fn()", globals=glb, num_threads=threads,
+                            timer=time.thread_time)
+                self.cpu += cpu.blocked_autorange(min_run_time=min_run_time).times
+            return
+        left = calls - len(self.wall)
+        if left <= 0:
+            return
+        n = min(left, max(1, min(per_round, int(max_run_time // max(self.call_s, 1e-9)))))
+        with common_threads(threads):
+            for _ in range(n):
+                w0, c0 = time.perf_counter(), time.thread_time()
+                self.fn()
+                _sync(self.device)
+                self.wall.append(time.perf_counter() - w0)
+                if self.device == "cpu":
+                    self.cpu.append(time.thread_time() - c0)
+
+    def timing(self) -> Timing:
+        """Pooled summary of every round."""
+        return Timing.from_times(self.wall, self.cpu)
+
+
+@contextmanager
+def common_threads(threads: int):
+    """Run with ``threads`` torch intra-op threads (restored afterwards)."""
+    before = torch.get_num_threads()
+    torch.set_num_threads(threads)
+    try:
+        yield
+    finally:
+        torch.set_num_threads(before)
+
+
+def measure(fn: Callable[[], Any], *, min_run_time: float, min_repeats: int = 3,
+            warmup: int = 1, threads: int = 1, rounds: int = 1,
+            max_run_time: float = 10.0, device: str = "cpu") -> Timing:
+    """Time ``fn()`` alone: ``warmup`` calls, then ``rounds`` measurement rounds.
+
+    See :meth:`_Case.measure_round`; :func:`run_cost_bench` interleaves the rounds
+    of all cases instead, so that a burst of load on the machine spreads over
+    the grid rather than hitting one configuration.
     """
-    for _ in range(warmup):
-        fn()
-    timer = Timer(stmt="fn()", globals={"fn": fn}, num_threads=threads)
-    times = list(timer.blocked_autorange(min_run_time=min_run_time).times)
-    while len(times) < min_repeats:
-        times.append(float(timer.timeit(1).median))
-    arr = np.asarray(times, dtype=np.float64)
-    q1, med, q3 = np.percentile(arr, [25, 50, 75])
-    return Timing(float(med), float(q3 - q1), len(times))
+    case = _Case(fn, device, "measure")
+    with torch.inference_mode():
+        case.warm(warmup, min_run_time)
+        for _ in range(rounds):
+            case.measure_round(min_run_time=min_run_time, max_run_time=max_run_time / rounds,
+                               calls=min_repeats, per_round=-(-min_repeats // rounds),
+                               threads=threads)
+    return case.timing()
 
 
 @dataclass(frozen=True)
@@ -404,24 +527,6 @@ def _bench_model(model: ModelConfig, point: GridPoint, tie_head: bool) -> ModelC
     )
 
 
-@contextmanager
-def _presensed(nbr: Tensor):
-    """Replace the policy's neighbour search by the prebuilt lists (sensing not timed).
-
-    Shapes:
-        nbr: (B, N, kk)
-    """
-    from swarmscale import execute
-
-    def lookup(pos: Tensor, k: int) -> Tensor:
-        if pos.shape[:2] != nbr.shape[:2]:
-            raise RuntimeError("bench: presensed neighbours do not match the observations")
-        return nbr
-
-    with mock.patch.object(execute, "knn_neighbours", lookup):
-        yield
-
-
 def _layer_inputs(net: GraphQNetwork, x: Tensor, edge_index: Tensor) -> list[Tensor]:
     """Every agent's h^(l) for l = 0..K-1: the messages of round l + 1.
 
@@ -470,6 +575,42 @@ def ego_step_fn(policy: Any, hs: list[Tensor], nbr: Tensor, agents: Sequence[int
     return step
 
 
+def ego_batch_fn(policy: Any, hs: list[Tensor], nbr: Tensor, agents: Tensor
+                 ) -> Callable[[], Tensor]:
+    """Build a callable that runs the Algorithm 2 steps of ``M`` agents at once (vectorised).
+
+    The same per-agent computation as :func:`ego_step_fn` (receive from the
+    swarm's embeddings, K ego-graph rounds, head, argmax) for M agents drawn
+    from a swarm of N, batched as M independent ego-graphs so that the fixed
+    per-call overhead is amortised: its per-agent time shows whether the
+    per-agent *arithmetic and memory traffic* depend on N.
+
+    Shapes:
+        hs: K tensors (N, width_l); nbr: (N, kk); agents: (M,) -> each call returns (1, M)
+    """
+    from torch_geometric.nn import GCNConv
+
+    net = policy.model
+    m, kk = agents.numel(), nbr.shape[1]
+    senders = nbr[agents]  # (M, kk): who sends to each of the M agents
+    degs = [
+        torch.full((1, m, kk), float(kk + int(conv.add_self_loops)), device=nbr.device)
+        if isinstance(conv, GCNConv) else None for conv in net.convs
+    ]
+
+    def step() -> Tensor:
+        h = hs[0][agents].unsqueeze(0)  # (1, M, n_obs)
+        for index in range(len(net.convs)):
+            if net.communicates:
+                recv = hs[index][senders].unsqueeze(0)  # (1, M, kk, width): the radio
+                h = policy._ego_round(index, h, recv, degs[index])
+            else:
+                h = net.layer(index, h.view(m, -1), None).view(1, m, -1)
+        return net.head(h).argmax(dim=-1)
+
+    return step
+
+
 def _versions() -> tuple[str, str]:
     import torch_geometric
 
@@ -478,6 +619,10 @@ def _versions() -> tuple[str, str]:
 
 def run_cost_bench(bench: BenchConfig, model: ModelConfig, threads: int = 1) -> pd.DataFrame:
     """Time every grid point on every available device; fit the theory per method.
+
+    Every (configuration, device, method) is prepared once and warmed up, then
+    measured in ``bench.rounds`` interleaved rounds over the whole grid; the
+    per-call times of all rounds are pooled into the median and IQR.
 
     Args:
         bench: Grid and timing protocol.
@@ -501,29 +646,83 @@ def run_cost_bench(bench: BenchConfig, model: ModelConfig, threads: int = 1) -> 
         log.info("devices %s not available: skipped", skipped)
     torch_version, pyg_version = _versions()
     points = grid(bench, model)
-    timing_kw = dict(min_run_time=bench.min_run_time, min_repeats=bench.min_repeats,
-                     warmup=bench.warmup, threads=threads)
+    sensing = _Sensing()
+    prepared: list[tuple[dict[str, Any], _Case]] = []
     rows: list[dict[str, Any]] = []
-    for device in devices:
-        machine = machine_description(device)
-        cache: dict[tuple[int, int, int, int], list[dict[str, Any]]] = {}
-        for point in points:
-            if point.key not in cache:
-                cache[point.key] = _measure_point(
-                    point, bench, model, device, DecentralisedPolicy, timing_kw
-                )
-            for rec in cache[point.key]:
-                rows.append({
-                    **rec, "sweep": point.sweep, "threads": threads, "machine": machine,
-                    "torch_version": torch_version, "pyg_version": pyg_version,
-                })
+    with torch.inference_mode(), sensing.patched():
+        for device in devices:
+            machine = machine_description(device)
+            cases: dict[tuple[int, int, int, int], list[tuple[dict[str, Any], _Case]]] = {}
+            for point in points:
+                if point.key not in cases:
+                    cases[point.key] = _prepare_point(
+                        point, bench, model, device, DecentralisedPolicy, sensing
+                    )
+                    prepared += cases[point.key]
+                for rec, case in cases[point.key]:
+                    rows.append({
+                        **rec, "sweep": point.sweep, "threads": threads, "machine": machine,
+                        "torch_version": torch_version, "pyg_version": pyg_version,
+                        "_case": case,
+                    })
+        for _, case in prepared:
+            case.warm(bench.warmup, bench.min_run_time)
+        per_round = -(-bench.min_repeats // bench.rounds)
+        for index in range(bench.rounds):
+            for _, case in prepared:
+                case.measure_round(min_run_time=bench.min_run_time,
+                                   max_run_time=bench.max_run_time / bench.rounds,
+                                   calls=bench.min_repeats, per_round=per_round,
+                                   threads=threads)
+            log.info("round %d/%d done (%d cases)", index + 1, bench.rounds, len(prepared))
+    timings = {id(case): case.timing() for _, case in prepared}
+    for row in rows:
+        case = row.pop("_case")
+        t = timings[id(case)]
+        row.update({
+            "median_s": t.median_s, "iqr_s": t.iqr_s, "min_s": t.min_s,
+            "cpu_median_s": t.cpu_median_s, "cpu_iqr_s": t.cpu_iqr_s,
+            "n_repeats": t.n_repeats, "per_agent_s": t.median_s / row["agents_timed"],
+        })
+    for rec, case in prepared:
+        if rec["method"] == "batched":
+            log.info("%s: %.3g s", case.label, timings[id(case)].median_s)
     df = add_fit(pd.DataFrame(rows))
     return df[list(COLUMNS)]
 
 
-def _measure_point(point: GridPoint, bench: BenchConfig, model: ModelConfig, device: str,
-                   policy_cls: Any, timing_kw: Mapping[str, Any]) -> list[dict[str, Any]]:
-    """Time one configuration with every method on one device."""
+class _Sensing:
+    """The policy's neighbour search, replaceable by prebuilt lists per call.
+
+    While :meth:`patched` is active, ``swarmscale.execute.knn_neighbours``
+    returns ``self.nbr`` when it is set (sensing not timed: ``swarm``) and runs
+    the real search otherwise (``act``).
+    """
+
+    def __init__(self) -> None:
+        self.nbr: Tensor | None = None
+
+    @contextmanager
+    def patched(self):
+        """Patch the policy module's neighbour search for the duration."""
+        from swarmscale import execute
+
+        real = execute.knn_neighbours
+
+        def lookup(pos: Tensor, k: int) -> Tensor:
+            if self.nbr is None:
+                return real(pos, k)
+            if pos.shape[:2] != self.nbr.shape[:2]:
+                raise RuntimeError("bench: presensed neighbours do not match the observations")
+            return self.nbr
+
+        with mock.patch.object(execute, "knn_neighbours", lookup):
+            yield self
+
+
+def _prepare_point(point: GridPoint, bench: BenchConfig, model: ModelConfig, device: str,
+                   policy_cls: Any, sensing: _Sensing) -> list[tuple[dict[str, Any], _Case]]:
+    """Build one configuration's network, graph and inputs, and one case per method."""
     cfg = _bench_model(model, point, bench.tie_head_width)
     n = point.n_agents
     torch.manual_seed(bench.seed)
@@ -535,7 +734,8 @@ def _measure_point(point: GridPoint, bench: BenchConfig, model: ModelConfig, dev
     obs[0, :, :2] = pos
     obs, nbr = obs.to(device), nbr.to(device)
     x = obs[0]
-    edge_index = neighbours_to_edge_index(nbr.unsqueeze(0))
+    nbr_b = nbr.unsqueeze(0)
+    edge_index = neighbours_to_edge_index(nbr_b)
     messages, payload = message_formula(kk, cfg.hidden, cfg.layers)
     if not net.communicates:
         messages, payload = 0, 0
@@ -545,46 +745,49 @@ def _measure_point(point: GridPoint, bench: BenchConfig, model: ModelConfig, dev
         "messages_per_agent": messages, "bytes_per_agent": payload,
         "messages_counted": pd.NA, "bytes_counted": pd.NA,
     }
+    label = f"N={n} d={cfg.hidden} k={point.k} K={cfg.layers} {device}"
 
-    def record(path: str, method: str, timing: Timing, agents: int, sampled: int
-               ) -> dict[str, Any]:
+    def record(path: str, method: str, agents: int, sampled: int) -> dict[str, Any]:
         edges = agents * kk
         return {
-            **base, "path": path, "method": method, "median_s": timing.median_s,
-            "iqr_s": timing.iqr_s, "n_repeats": timing.n_repeats,
-            "per_agent_s": timing.median_s / agents, "agents_timed": agents,
+            **base, "path": path, "method": method, "agents_timed": agents,
             "agents_sampled": sampled, "n_edges": edges,
             "theory_cost": theory_cost(agents, edges, cfg.hidden, cfg.layers),
         }
 
-    out = []
-    with torch.inference_mode():
-        timing = measure(lambda: net(x, edge_index), **timing_kw)
-        out.append(record("centralised", "batched", timing, n, n))
-        log.info("centralised N=%d d=%d k=%d K=%d %s: %.3g s", n, cfg.hidden, point.k,
-                 cfg.layers, device, timing.median_s)
-        if policy_cls is None:
-            return out
-        policy = policy_cls(net)
-        with _presensed(nbr.unsqueeze(0)):
-            timing = measure(lambda: policy.act(obs, point.k), **timing_kw)
-        counted = {"messages_counted": int(policy.messages_per_agent),
-                   "bytes_counted": int(policy.bytes_per_agent)}
-        base.update(counted)
-        for rec in out:
-            rec.update(counted)
-        out.append(record("decentralised", "swarm", timing, n, n))
-        if n in bench.decentralised_n:
-            timing = measure(lambda: policy.act(obs, point.k), **timing_kw)
-            out.append(record("decentralised", "act", timing, n, n))
-        rng = np.random.default_rng(bench.seed)
-        sampled = min(n, bench.max_agents_timed)
-        agents = rng.choice(n, size=sampled, replace=False)
-        hs = _layer_inputs(net, x, edge_index)
-        step = ego_step_fn(policy, hs, nbr, agents)
-        ego_kw = {**timing_kw, "warmup": max(timing_kw["warmup"], 1)}
-        timing = measure(step, **ego_kw)
-        out.append(record("decentralised", "ego", timing, 1, sampled))
+    out = [(record("centralised", "batched", n, n),
+            _Case(lambda: net(x, edge_index), device, f"batched {label}"))]
+    if policy_cls is None:
+        return out
+    policy = policy_cls(net)
+
+    def swarm() -> Tensor:
+        sensing.nbr = nbr_b
+        try:
+            return policy.act(obs, point.k)
+        finally:
+            sensing.nbr = None
+
+    swarm()  # fills the policy's message counters
+    counted = {"messages_counted": int(policy.messages_per_agent),
+               "bytes_counted": int(policy.bytes_per_agent)}
+    base.update(counted)
+    out[0][0].update(counted)
+    out.append((record("decentralised", "swarm", n, n), _Case(swarm, device, f"swarm {label}")))
+    if n in bench.decentralised_n:
+        out.append((record("decentralised", "act", n, n),
+                    _Case(lambda: policy.act(obs, point.k), device, f"act {label}")))
+    rng = np.random.default_rng(bench.seed)
+    sampled = min(n, bench.max_agents_timed)
+    agents = rng.choice(n, size=sampled, replace=False)
+    hs = _layer_inputs(net, x, edge_index)
+    step = ego_step_fn(policy, hs, nbr, agents)
+    out.append((record("decentralised", "ego", 1, sampled), _Case(step, device, f"ego {label}")))
+    many = torch.as_tensor(rng.integers(0, n, size=bench.batch_agents), device=nbr.device)
+    batch = ego_batch_fn(policy, hs, nbr, many)
+    distinct = int(torch.unique(many).numel())
+    out.append((record("decentralised", "ego_batch", bench.batch_agents, distinct),
+                _Case(batch, device, f"ego_batch {label}")))
     return out
 
 
@@ -614,61 +817,141 @@ def add_fit(df: pd.DataFrame) -> pd.DataFrame:
     return df
 
 
-def per_agent_ratio(df: pd.DataFrame, method: str, device: str = "cpu",
-                    n_max: int = 10000) -> float:
-    """max/min of ``per_agent_s`` over the n sweep with N <= ``n_max`` for one method."""
+TIME_COLUMNS = {"median_s": "wall clock", "cpu_median_s": "thread CPU time"}
+"""Time columns a summary can be computed on, and their names."""
+
+
+def per_agent_ratio(df: pd.DataFrame, method: str, device: str = "cpu", n_max: int = 10000,
+                    time_col: str = "median_s") -> float:
+    """max/min of the per-agent time over the n sweep with N <= ``n_max`` for one method."""
     rows = df[(df.sweep == "n") & (df.method == method) & (df.device == device)
               & (df.n_agents <= n_max)]
-    if len(rows) < 2:
+    per_agent = rows[time_col] / rows.agents_timed
+    if len(rows) < 2 or not per_agent.notna().all():
         return float("nan")
-    return float(rows.per_agent_s.max() / rows.per_agent_s.min())
+    return float(per_agent.max() / per_agent.min())
 
 
-def summarise(df: pd.DataFrame, device: str = "cpu") -> dict[str, Any]:
-    """Compute the headline figures of a cost table (one device).
+def fit_two_terms(df: pd.DataFrame, time_col: str = "median_s") -> dict[str, float]:
+    """Diagnostic fit ``t = a_v K|V|d^2 + a_e K|E|d + b``: one constant per term.
+
+    Section 4.3's single constant assumes a dense multiply-add (``|V| d^2``) costs
+    the same as a gathered/scattered one (``|E| d``); this fit shows how far apart
+    the two are on the machine. Each configuration enters once.
+    """
+    rows = df.drop_duplicates(["n_agents", "hidden", "k", "layers"])
+    y = rows[time_col].to_numpy(np.float64)
+    dense = (rows.layers * rows.agents_timed * rows.hidden**2).to_numpy(np.float64)
+    sparse = (rows.layers * rows.n_edges * rows.hidden).to_numpy(np.float64)
+    design = np.stack([dense, sparse, np.ones_like(y)], axis=1)
+    if len(y) < 3 or not np.isfinite(y).all():
+        return {"a_v": float("nan"), "a_e": float("nan"), "b": float("nan"), "r2": float("nan")}
+    coef, *_ = np.linalg.lstsq(design, y, rcond=None)
+    ss_tot = float(np.sum((y - y.mean()) ** 2))
+    r2 = 1.0 - float(np.sum((y - design @ coef) ** 2)) / ss_tot if ss_tot > 0 else 1.0
+    return {"a_v": float(coef[0]), "a_e": float(coef[1]), "b": float(coef[2]), "r2": r2}
+
+
+AXIS_COLUMN = {"n": "n_agents", "d": "hidden", "k": "k", "K": "layers"}
+"""The grid column each sweep varies."""
+
+
+def axis_exponents(df: pd.DataFrame, time_col: str = "median_s") -> dict[str, dict[str, float]]:
+    """Local scaling exponents per axis: measured vs Section 4.3's theory.
+
+    For each sweep, the slope of log(time) and of log(theory_cost) against
+    log(axis value) over the upper half of the sweep's values (at least two),
+    where fixed per-call costs matter least. Theory: N -> 1, k -> < 1 (the
+    |V| d^2 term does not grow with k), d -> up to 2, K -> 1.
+    """
+    out = {}
+    for sweep, col in AXIS_COLUMN.items():
+        rows = df[df.sweep == sweep].sort_values(col)
+        values = np.sort(rows[col].unique())
+        if len(values) < 2:
+            continue
+        upper = values[min(len(values) // 2, len(values) - 2):]
+        top = rows[rows[col].isin(upper)]
+        x = np.log(top[col].to_numpy(np.float64))
+        out[sweep] = {
+            "measured": fit_linear(x, np.log(top[time_col].to_numpy(np.float64))).a,
+            "theory": fit_linear(x, np.log(top.theory_cost.to_numpy(np.float64))).a,
+            "from": float(upper[0]), "to": float(upper[-1]),
+        }
+    return out
+
+
+def summarise(df: pd.DataFrame, device: str = "cpu", time_col: str = "median_s"
+              ) -> dict[str, Any]:
+    """Compute the headline figures of a cost table (one device, one clock).
+
+    Args:
+        df: A cost table (:data:`COLUMNS`).
+        device: Rows of this device.
+        time_col: ``median_s`` (wall clock, the stored fit) or ``cpu_median_s``.
 
     Returns:
-        A dict: ``fit`` (R^2, a, b per method), ``r2_time_vs_n`` (centralised
-        forward time vs N on the n sweep), ``sweep_r2`` (per axis: R^2 of the
-        centralised time vs theory_cost within that sweep) and ``sweep_max_rel_residual``
-        (largest |relative residual| of the global fit on that axis),
-        ``per_agent_ratio`` (per decentralised method), ``swarm_marginal`` (slope
-        and intercept of the swarm call vs N), throughputs, and the acceptance flags.
+        A dict: ``fit`` (theory fit R^2, a, b per method), ``fit_two_terms``,
+        ``r2_time_vs_n`` (centralised time vs N, linear fit on the n sweep),
+        ``exponent_n`` (slope of log time vs log N for N >= the base N),
+        ``exponents`` (:func:`axis_exponents`),
+        ``sweep_r2`` (per axis: R^2 of the centralised time vs theory_cost within
+        the sweep), ``sweep_max_rel_residual`` (largest |relative residual| of the
+        global fit on the axis), ``per_agent_ratio`` (per decentralised method,
+        N <= 10 000), ``per_agent_s`` (ego and swarm per-agent time by N),
+        ``swarm_marginal`` (swarm call time = per_call + N per_agent), the
+        throughputs (agents/s) and the acceptance flags.
 
     """
-    d = df[df.device == device]
-    out: dict[str, Any] = {"device": device, "fit": {}, "per_agent_ratio": {}}
+    d = df[(df.device == device) & df[time_col].notna()]
+    out: dict[str, Any] = {"device": device, "clock": TIME_COLUMNS[time_col], "fit": {},
+                           "per_agent_ratio": {}, "per_agent_s": {}}
     for method, group in d.groupby("method", sort=False):
-        out["fit"][method] = {"r2": float(group.fit_r2.iloc[0]), "a": float(group.fit_a.iloc[0]),
-                              "b": float(group.fit_b.iloc[0])}
+        unique = group.drop_duplicates(["n_agents", "hidden", "k", "layers"])
+        if len(unique) >= 2:
+            fit = fit_linear(unique.theory_cost, unique[time_col])
+            out["fit"][method] = {"r2": fit.r2, "a": fit.a, "b": fit.b}
     cen = d[d.method == "batched"]
+    out["fit_two_terms"] = fit_two_terms(cen, time_col)
     nsw = cen[cen.sweep == "n"].sort_values("n_agents")
-    out["r2_time_vs_n"] = (fit_linear(nsw.n_agents, nsw.median_s).r2 if len(nsw) >= 2
+    out["r2_time_vs_n"] = (fit_linear(nsw.n_agents, nsw[time_col]).r2 if len(nsw) >= 2
                            else float("nan"))
+    n0 = int(d[d.sweep == "d"].n_agents.iloc[0]) if (d.sweep == "d").any() else None
+    out["base_n_agents"] = n0
+    big = nsw[nsw.n_agents >= (n0 or 0)]
+    out["exponent_n"] = (fit_linear(np.log(big.n_agents), np.log(big[time_col])).a
+                         if len(big) >= 2 else float("nan"))
+    out["exponents"] = axis_exponents(cen, time_col)
+    pred = {m: f["a"] * d.theory_cost + f["b"] for m, f in out["fit"].items()}
     out["sweep_r2"], out["sweep_max_rel_residual"] = {}, {}
     for sweep in SWEEPS:
         rows = cen[cen.sweep == sweep]
-        if len(rows) >= 2 and rows.theory_cost.nunique() >= 2:
-            out["sweep_r2"][sweep] = fit_linear(rows.theory_cost, rows.median_s).r2
-            out["sweep_max_rel_residual"][sweep] = float(rows.residual_rel.abs().max())
-    for method in ("ego", "swarm", "act"):
-        out["per_agent_ratio"][method] = per_agent_ratio(d, method, device)
+        if len(rows) >= 2 and rows.theory_cost.nunique() >= 2 and "batched" in pred:
+            out["sweep_r2"][sweep] = fit_linear(rows.theory_cost, rows[time_col]).r2
+            rel = (rows[time_col] - pred["batched"][rows.index]) / rows[time_col]
+            out["sweep_max_rel_residual"][sweep] = float(rel.abs().max())
+    for method in ("ego", "ego_batch", "swarm", "act"):
+        out["per_agent_ratio"][method] = per_agent_ratio(d, method, device, time_col=time_col)
+        rows = d[(d.method == method) & (d.sweep == "n")]
+        out["per_agent_s"][method] = {
+            int(n): float(t / a) for n, t, a in zip(rows.n_agents, rows[time_col],
+                                                   rows.agents_timed, strict=True)
+        }
     swarm = d[(d.method == "swarm") & (d.sweep == "n")]
     if len(swarm) >= 2:
-        fit = fit_linear(swarm.n_agents, swarm.median_s)
+        fit = fit_linear(swarm.n_agents, swarm[time_col])
         out["swarm_marginal"] = {"per_agent_s": fit.a, "per_call_s": fit.b, "r2": fit.r2}
-    n0 = int(d[d.sweep == "d"].n_agents.iloc[0]) if (d.sweep == "d").any() else None
-    out["base_n_agents"] = n0
-    base = cen[(cen.n_agents == n0)] if n0 is not None else cen.iloc[:0]
+    base = cen[cen.n_agents == n0] if n0 is not None else cen.iloc[:0]
     out["throughput"] = {
-        "centralised_base_agents_per_s": float(n0 / base.median_s.iloc[0]) if len(base) else None,
-        "centralised_max_agents_per_s": float((nsw.n_agents / nsw.median_s).max())
+        "centralised_base_agents_per_s": float(n0 / base[time_col].iloc[0]) if len(base) else None,
+        "centralised_max_agents_per_s": float((nsw.n_agents / nsw[time_col]).max())
         if len(nsw) else None,
     }
-    for method in ("swarm", "ego"):
+    for method in ("swarm", "ego", "ego_batch"):
         rows = d[(d.method == method) & (d.sweep == "n") & (d.n_agents == n0)]
         if len(rows):
-            out["throughput"][f"{method}_agents_per_s"] = float(1.0 / rows.per_agent_s.iloc[0])
+            per_agent = rows[time_col].iloc[0] / rows.agents_timed.iloc[0]
+            out["throughput"][f"{method}_agents_per_s"] = float(1.0 / per_agent)
     ratio = out["per_agent_ratio"].get("ego", float("nan"))
     out["accept"] = {
         "time_linear_in_n": bool(out["r2_time_vs_n"] >= 0.95),
@@ -680,19 +963,29 @@ def summarise(df: pd.DataFrame, device: str = "cpu") -> dict[str, Any]:
 def format_summary(summary: Mapping[str, Any]) -> str:
     """Human-readable lines of :func:`summarise` (the CLI prints them)."""
     s = summary
-    lines = [f"cost benchmark ({s['device']}):"]
+    yes = {True: "yes", False: "NO"}
+    lines = [f"cost benchmark ({s['device']}, {s['clock']}):"]
     for method, fit in s["fit"].items():
-        lines.append(f"  theory fit [{method}]: R^2 = {fit['r2']:.4f}  "
-                     f"a = {fit['a']:.3e} s/unit  b = {fit['b'] * 1e6:.1f} us")
-    lines.append(f"  centralised time vs N: R^2 = {s['r2_time_vs_n']:.4f} (accept >= 0.95: "
-                 f"{'yes' if s['accept']['time_linear_in_n'] else 'NO'})")
+        lines.append(f"  theory fit t = a K(|V|d^2+|E|d) + b [{method}]: R^2 = {fit['r2']:.4f}"
+                     f"  a = {fit['a']:.3e} s  b = {fit['b'] * 1e6:.1f} us")
+    two = s["fit_two_terms"]
+    lines.append(f"  two-constant fit [batched]: R^2 = {two['r2']:.4f}  a_v(|V|d^2) = "
+                 f"{two['a_v']:.3e} s  a_e(|E|d) = {two['a_e']:.3e} s  b = {two['b'] * 1e6:.1f} us")
+    lines.append(f"  centralised time vs N: R^2 = {s['r2_time_vs_n']:.4f} (>= 0.95: "
+                 f"{yes[s['accept']['time_linear_in_n']]}); exponent of N for N >= "
+                 f"{s['base_n_agents']}: {s['exponent_n']:.3f}")
+    for sweep, e in s["exponents"].items():
+        lines.append(f"  axis {sweep}: time ~ x^{e['measured']:.2f} (theory x^{e['theory']:.2f}) "
+                     f"for {e['from']:g} <= {sweep} <= {e['to']:g}")
     for sweep, r2 in s["sweep_r2"].items():
-        lines.append(f"  axis {sweep}: R^2 vs theory within sweep = {r2:.4f}, max |rel residual| "
-                     f"of global fit = {s['sweep_max_rel_residual'][sweep]:.2f}")
+        lines.append(f"  axis {sweep}: R^2 of time vs theory within the sweep = {r2:.4f}; max "
+                     f"|rel residual| of the global fit = {s['sweep_max_rel_residual'][sweep]:.2f}")
     for method, ratio in s["per_agent_ratio"].items():
-        lines.append(f"  decentralised per-agent max/min over N <= 10000 [{method}]: {ratio:.3f}")
-    lines.append(f"  per-agent time flat (ego, <= 1.2): "
-                 f"{'yes' if s['accept']['per_agent_flat'] else 'NO'}")
+        per = ", ".join(f"{n}: {t * 1e6:.2f}" for n, t in s["per_agent_s"][method].items())
+        lines.append(f"  decentralised per-agent max/min, N <= 10000 [{method}]: {ratio:.3f}"
+                     f"  (us by N: {per})")
+    flat = yes[s["accept"]["per_agent_flat"]]
+    lines.append(f"  per-agent time flat (ego, max/min <= 1.2): {flat}")
     if "swarm_marginal" in s:
         m = s["swarm_marginal"]
         lines.append(f"  swarm call = {m['per_call_s'] * 1e6:.1f} us + N x "
@@ -701,6 +994,16 @@ def format_summary(summary: Mapping[str, Any]) -> str:
         if value is not None:
             lines.append(f"  throughput {key.removesuffix('_agents_per_s')}: {value:,.0f} agents/s")
     return "\n".join(lines)
+
+
+def full_summary(df: pd.DataFrame) -> dict[str, dict[str, Any]]:
+    """:func:`summarise` per device and clock (CPU time only where measured)."""
+    out = {}
+    for device in sorted(set(df.device)):
+        for col in TIME_COLUMNS:
+            if df.loc[df.device == device, col].notna().any():
+                out[f"{device}/{col}"] = summarise(df, device, col)
+    return out
 
 
 def write_cost_table(df: pd.DataFrame, path: str | Path, config: Mapping[str, Any] | None,
@@ -769,11 +1072,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     except ConfigError as err:
         parser.error(str(err))
     df = run_cost_bench(bench, study.model, threads=args.threads)
-    summary = summarise(df)
-    write_cost_table(df, args.out, cfg, summary)
-    print(format_summary(summary))
-    for device in sorted(set(df.device) - {"cpu"}):
-        print(format_summary(summarise(df, device)))
+    summaries = full_summary(df)
+    write_cost_table(df, args.out, cfg, summaries)
+    for summary in summaries.values():
+        print(format_summary(summary))
     print(f"wrote {args.out} ({len(df)} rows)")
     return 0
 
