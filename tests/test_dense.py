@@ -59,3 +59,42 @@ def test_dense_dropout_active_in_training_mode():
     assert not torch.equal(dense_q(model, obs, nbr), dense_q(model, obs, nbr))
     model.eval()
     assert torch.equal(dense_q(model, obs, nbr), dense_q(model, obs, nbr))
+
+
+@pytest.mark.parametrize("layers", [1, 2])
+@pytest.mark.parametrize("self_loops", [True, False])
+@pytest.mark.parametrize("activation", ["relu", "tanh", "elu"])
+def test_hand_derived_gat_step_matches_autograd(layers, self_loops, activation):
+    from swarmscale.dense import GATTDStep
+
+    torch.manual_seed(3)
+    cfg = ModelConfig(layers=layers, self_loops=self_loops, activation=activation, dropout=0.2)
+    model = GraphQNetwork(cfg).train()
+    assert GATTDStep.supports(model)
+    step = GATTDStep(model)
+    b, n = 5, 7
+    obs = torch.randn(b, n, 6)
+    nbr = knn_neighbours(obs[..., :2], cfg.k)
+    actions = torch.randint(0, 9, (b, n))
+    y = torch.randn(b, n)
+    masks = [torch.empty(b * n, cfg.hidden).bernoulli_(0.8).div_(0.8) for _ in range(layers)]
+    # autograd reference with the same dropout masks
+    it = iter(masks)
+    model.dropout.register_forward_hook(lambda mod, inp, out: inp[0] * next(it).view_as(inp[0]))
+    model.zero_grad()
+    q = dense_q(model, obs, nbr)
+    ref = ((q.gather(-1, actions.unsqueeze(-1)).squeeze(-1) - y) ** 2).mean()
+    ref.backward()
+    want = {k: p.grad.clone() for k, p in model.named_parameters()}
+    model.zero_grad()
+    loss = step(obs, nbr, actions, y, masks=masks)
+    torch.testing.assert_close(loss, ref.detach(), atol=1e-6, rtol=1e-5)
+    for name, p in model.named_parameters():
+        torch.testing.assert_close(p.grad, want[name], atol=1e-6, rtol=1e-5, msg=name)
+
+
+def test_hand_derived_step_supports_only_gat():
+    from swarmscale.dense import GATTDStep
+
+    assert not GATTDStep.supports(GraphQNetwork(ModelConfig(aggregator="gcn")))
+    assert GATTDStep.supports(GraphQNetwork(ModelConfig()))

@@ -158,11 +158,22 @@ def test_obstacle_task_trains(tmp_path):
     assert math.isfinite(out["val_return"])
 
 
-def test_non_finite_loss_raises(tmp_path, monkeypatch):
+@pytest.mark.parametrize("backend", ["dense", "pyg"])
+def test_non_finite_loss_raises(tmp_path, monkeypatch, backend):
     real = train_mod.td_loss
     monkeypatch.setattr(train_mod, "td_loss", lambda q, a, y: real(q, a, y) * float("nan"))
+    monkeypatch.setattr(train_mod.GATTDStep, "__call__",
+                        lambda self, *args, **kw: torch.tensor(float("nan")))
     with pytest.raises(FloatingPointError, match="non-finite TD loss at gradient step"):
-        _train(tmp_path, "nan", tiny_run())
+        _train(tmp_path, "nan", tiny_run(backend=backend))
+
+
+def test_non_finite_q_values_raise():
+    trainer = Trainer(tiny_run())
+    with torch.no_grad():
+        trainer.online.head[-1].bias.fill_(float("inf"))
+    with pytest.raises(FloatingPointError, match="non-finite Q-values.*episodes 0..1, step 0"):
+        trainer.collect(4, [0, 1], validate=False)
 
 
 def test_bad_checkpoints(tmp_path):

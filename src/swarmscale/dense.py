@@ -45,41 +45,78 @@ DENSE_LAYERS = ("gat", "gcn", "sage", "mean", "max", "sum", "none")
 """Aggregators with a dense form here (all of :data:`swarmscale.config.AGGREGATORS`)."""
 
 
+def flat_neighbour_index(nbr: Tensor) -> Tensor:
+    """Neighbour indices into the flattened ``(B * N)`` node axis.
+
+    Shapes:
+        nbr: (B, N, kk) -> (B * N * kk,) int64
+    """
+    b, n, _ = nbr.shape
+    return (nbr + (torch.arange(b, device=nbr.device) * n).view(b, 1, 1)).reshape(-1)
+
+
 def gather_neighbours(x: Tensor, nbr: Tensor) -> Tensor:
-    """Features of each agent's neighbours.
+    """Features of each agent's neighbours (``index_select`` on the flat node axis).
 
     Shapes:
         x: (B, N, d); nbr: (B, N, kk) int64 -> (B, N, kk, d)
     """
     b, n, kk = nbr.shape
     d = x.shape[-1]
-    idx = nbr.reshape(b, n * kk, 1).expand(b, n * kk, d)
-    return torch.gather(x, 1, idx).view(b, n, kk, d)
+    return x.reshape(b * n, d).index_select(0, flat_neighbour_index(nbr)).view(b, n, kk, d)
 
 
 def _gather_scalar(s: Tensor, nbr: Tensor) -> Tensor:
     """Per-node scalars of each agent's neighbours: (B, N), (B, N, kk) -> (B, N, kk)."""
     b, n, kk = nbr.shape
-    return torch.gather(s, 1, nbr.reshape(b, n * kk)).view(b, n, kk)
+    return s.reshape(b * n).index_select(0, flat_neighbour_index(nbr)).view(b, n, kk)
+
+
+def _sources(nbr: Tensor, self_loops: bool) -> Tensor:
+    """Message sources of every agent: its neighbours, then itself with self-loops.
+
+    Shapes:
+        nbr: (B, N, kk) -> (B, N, S), S = kk + self_loops
+    """
+    if not self_loops:
+        return nbr
+    b, n, _ = nbr.shape
+    own = torch.arange(n, device=nbr.device).view(1, n, 1).expand(b, n, 1)
+    return torch.cat([nbr, own], dim=-1)
+
+
+def _dense_positions(src: Tensor) -> Tensor:
+    """Flat positions of the edges (i <- j) in per-swarm (N x N) weight matrices.
+
+    Shapes:
+        src: (B, N, S) -> (B * N * S,) into a (B * N * N) vector
+    """
+    b, n, s = src.shape
+    rows = torch.arange(b * n, device=src.device).view(b, n, 1) * n
+    return (rows + src).reshape(-1)
+
+
+def _softmax(x: Tensor) -> Tensor:
+    """Softmax over the last (short) axis; faster than ``torch.softmax`` for widths ~6 on CPU."""
+    e = torch.exp(x - x.amax(dim=-1, keepdim=True))
+    return e / e.sum(dim=-1, keepdim=True)
 
 
 def _gat(conv: GATConv, h: Tensor, nbr: Tensor) -> Tensor:
     if conv.heads != 1 or conv.lin is None or conv.res is not None or conv.lin_edge is not None:
         raise NotImplementedError("dense GAT supports heads=1, shared lin, no residual/edge_dim")
+    b, n, _ = h.shape
     z = conv.lin(h)  # (B, N, C)
-    att_src = conv.att_src.view(-1)
-    att_dst = conv.att_dst.view(-1)
-    a_src = z @ att_src  # (B, N)
-    a_dst = z @ att_dst  # (B, N)
-    z_j = gather_neighbours(z, nbr)  # (B, N, kk, C)
-    logits = _gather_scalar(a_src, nbr) + a_dst.unsqueeze(-1)  # (B, N, kk)
-    if conv.add_self_loops:
-        z_j = torch.cat([z_j, z.unsqueeze(2)], dim=2)
-        logits = torch.cat([logits, (a_src + a_dst).unsqueeze(-1)], dim=-1)
-    logits = F.leaky_relu(logits, conv.negative_slope)
-    alpha = torch.softmax(logits, dim=-1)
+    a_src = z @ conv.att_src.view(-1)  # (B, N)
+    a_dst = z @ conv.att_dst.view(-1)  # (B, N)
+    src = _sources(nbr, conv.add_self_loops)  # (B, N, S)
+    logits = _gather_scalar(a_src, src) + a_dst.unsqueeze(-1)  # (B, N, S)
+    alpha = _softmax(F.leaky_relu(logits, conv.negative_slope))
     alpha = F.dropout(alpha, p=conv.dropout, training=conv.training)
-    out = (alpha.unsqueeze(-1) * z_j).sum(dim=2)
+    # attention as one (N x N) weight matrix per swarm: out = A z (bmm, no per-edge copies)
+    weights = torch.zeros(b * n * n, dtype=z.dtype, device=z.device)
+    weights = weights.index_put((_dense_positions(src),), alpha.reshape(-1)).view(b, n, n)
+    out = torch.bmm(weights, z)
     if conv.bias is not None:
         out = out + conv.bias
     return out
@@ -189,3 +226,158 @@ def dense_q(model: torch.nn.Module, obs: Tensor, nbr: Tensor) -> Tensor:
 
     """
     return model.head(dense_embed(model, obs, nbr))
+
+
+_ACT_GRAD = {
+    # derivative of the activation written in terms of its output y
+    "ReLU": torch.sign,  # y >= 0: sign(y) is 1 where y > 0, else 0
+    "Tanh": lambda y: 1.0 - y * y,
+    "ELU": lambda y: torch.where(y > 0, torch.ones_like(y), y + 1.0),
+}
+
+
+class GATTDStep:
+    """Hand-derived forward + backward of the TD loss of a GAT graph Q-network.
+
+    The same maths as ``td_loss(dense_q(model, obs, nbr), actions, y).backward()``
+    (``tests/test_dense.py`` checks loss and every gradient against autograd),
+    written as ~60 plain tensor ops without the autograd graph: at the paper's
+    sizes (32 x 10 agents, d = 32) the learning step is dominated by per-op
+    overhead, and this halves it. Supports ``GATConv(heads=1)`` layers (any
+    K, with or without self-loops), relu/tanh/elu, dropout, any MLP head.
+
+    Args:
+        model: A :class:`~swarmscale.model.GraphQNetwork` with aggregator ``gat``.
+    """
+
+    def __init__(self, model: torch.nn.Module):
+        if not self.supports(model):
+            raise ValueError("GATTDStep: needs a GAT graph Q-network with heads=1")
+        self.model = model
+        self.act_name = type(model.act).__name__
+        self.act_grad = _ACT_GRAD[self.act_name]
+        self.convs = list(model.convs)
+        self.linears = [m for m in model.head if isinstance(m, torch.nn.Linear)]
+        self.params = [p for p in model.parameters()]
+        order = {id(p): i for i, p in enumerate(self.params)}
+        self._slot = order
+
+    @staticmethod
+    def supports(model: torch.nn.Module) -> bool:
+        """Whether ``model`` is a GAT network this class can differentiate."""
+        convs = getattr(model, "convs", None)
+        if not convs or not all(isinstance(c, GATConv) for c in convs):
+            return False
+        if type(getattr(model, "act", None)).__name__ not in _ACT_GRAD:
+            return False
+        ok_head = all(isinstance(m, torch.nn.Linear | torch.nn.ReLU) for m in model.head)
+        return ok_head and all(
+            c.heads == 1 and c.lin is not None and c.res is None and c.lin_edge is None
+            and c.bias is not None and c.dropout == 0.0 for c in convs
+        )
+
+    def __call__(
+        self, obs: Tensor, nbr: Tensor, actions: Tensor, target: Tensor,
+        masks: list[Tensor] | None = None,
+    ) -> Tensor:
+        """Compute the loss and write every parameter's gradient into ``p.grad``.
+
+        Dropout follows ``model.training`` (masks drawn from the global RNG
+        unless given).
+
+        Args:
+            obs: Observations.
+            nbr: Neighbour indices within each swarm.
+            actions: Taken actions.
+            target: TD targets y.
+            masks: Optional dropout masks (already scaled by 1 / (1 - p)), one
+                per layer, shape (B * N, hidden).
+
+        Shapes:
+            obs: (B, N, n_obs); nbr: (B, N, kk); actions: (B, N); target: (B, N) -> ()
+        """
+        model = self.model
+        b, n, _ = obs.shape
+        m = b * n
+        p_drop = model.dropout.p if model.training else 0.0
+        h = obs.reshape(m, -1)
+        saved = []
+        for li, conv in enumerate(self.convs):
+            src = _sources(nbr, conv.add_self_loops)
+            gidx = flat_neighbour_index(src)  # (M * S)
+            pos = _dense_positions(src)  # (M * S) into (B * N * N)
+            s_ = src.shape[-1]
+            w = conv.lin.weight
+            att = torch.stack([conv.att_src.view(-1), conv.att_dst.view(-1)], dim=1)  # (C, 2)
+            z = h @ w.t()  # (M, C)
+            a = z @ att  # (M, 2)
+            e = a[:, 0].index_select(0, gidx).view(m, s_) + a[:, 1].unsqueeze(1)
+            alpha = _softmax(F.leaky_relu(e, conv.negative_slope))  # (M, S)
+            wmat = torch.zeros(b * n * n, dtype=z.dtype)
+            wmat.index_put_((pos,), alpha.reshape(-1))
+            wmat = wmat.view(b, n, n)
+            out = torch.bmm(wmat, z.view(b, n, -1)).view(m, -1) + conv.bias
+            y_act = model.act(out)
+            if p_drop > 0:
+                mask = masks[li] if masks is not None else (
+                    (torch.rand_like(y_act) >= p_drop).to(y_act.dtype).div_(1 - p_drop))
+                h_next = y_act * mask
+            else:
+                mask = None
+                h_next = y_act
+            saved.append((h, z, att, gidx, pos, wmat, e, alpha, y_act, mask))
+            h = h_next
+        head_in = [h]
+        x = h
+        for i, lin in enumerate(self.linears):
+            x = torch.addmm(lin.bias, x, lin.weight.t())
+            if i < len(self.linears) - 1:
+                x = torch.relu(x)
+                head_in.append(x)
+        q = x  # (M, A)
+        act_flat = actions.reshape(m, 1)
+        diff = q.gather(1, act_flat).squeeze(1) - target.reshape(m)
+        loss = (diff * diff).mean()
+        # ---- backward
+        grads: dict[int, Tensor] = {}
+        dq = torch.zeros_like(q).scatter_(1, act_flat, (diff * (2.0 / m)).unsqueeze(1))
+        dx = dq
+        for i in range(len(self.linears) - 1, -1, -1):
+            lin = self.linears[i]
+            xin = head_in[i]
+            grads[self._slot[id(lin.weight)]] = dx.t() @ xin
+            grads[self._slot[id(lin.bias)]] = dx.sum(0)
+            dx = dx @ lin.weight
+            if i > 0:
+                dx = dx * torch.sign(xin)  # relu output: 1 where > 0, else 0
+        dh = dx
+        for li in range(len(self.convs) - 1, -1, -1):
+            conv = self.convs[li]
+            h, z, att, gidx, pos, wmat, e, alpha, y_act, mask = saved[li]
+            if mask is not None:
+                dh = dh * mask
+            d_out = dh * self.act_grad(y_act)  # (M, C)
+            grads[self._slot[id(conv.bias)]] = d_out.sum(0)
+            d_out_b = d_out.view(b, n, -1)
+            d_w = torch.bmm(d_out_b, z.view(b, n, -1).transpose(1, 2))  # (B, N, N)
+            d_alpha = d_w.view(-1).index_select(0, pos).view(m, -1)  # (M, S)
+            d_z = torch.bmm(wmat.transpose(1, 2), d_out_b).view(m, -1)  # (M, C)
+            d_el = alpha * (d_alpha - (alpha * d_alpha).sum(-1, keepdim=True))
+            d_e = torch.where(e > 0, d_el, d_el * conv.negative_slope)
+            d_ad = d_e.sum(-1)
+            d_as = torch.zeros(m, dtype=z.dtype).index_add_(0, gidx, d_e.reshape(-1))
+            d_a = torch.stack([d_as, d_ad], dim=1)  # (M, 2)
+            d_z = torch.addmm(d_z, d_a, att.t())
+            g_att = z.t() @ d_a  # (C, 2)
+            grads[self._slot[id(conv.att_src)]] = g_att[:, 0].reshape(conv.att_src.shape)
+            grads[self._slot[id(conv.att_dst)]] = g_att[:, 1].reshape(conv.att_dst.shape)
+            grads[self._slot[id(conv.lin.weight)]] = d_z.t() @ h
+            if li > 0:
+                dh = d_z @ conv.lin.weight
+        new = [grads[i] for i in range(len(self.params))]
+        if all(p.grad is not None for p in self.params):
+            torch._foreach_copy_([p.grad for p in self.params], new)
+        else:
+            for p, g in zip(self.params, new, strict=True):
+                p.grad = g.clone()
+        return loss.detach()

@@ -64,7 +64,7 @@ from torch import Tensor, nn
 
 from swarmscale.checkpoint import save_policy
 from swarmscale.config import RunConfig
-from swarmscale.dense import dense_q
+from swarmscale.dense import GATTDStep, dense_q
 from swarmscale.env import SwarmEnv
 from swarmscale.graph import knn_neighbours, neighbours_to_edge_index
 from swarmscale.io import provenance, write_parquet
@@ -181,6 +181,10 @@ class Trainer:
         total = self.cfg.episodes * run.task.max_steps
         self.replay = ReplayBuffer(self.cfg.buffer_capacity, self.mcfg.n_obs, reserve=total)
         self.q_fn = dense_q if self.cfg.backend == "dense" else _pyg_q
+        self.fused = (
+            GATTDStep(self.online)
+            if self.cfg.backend == "dense" and GATTDStep.supports(self.online) else None
+        )
         self.grad_steps = 0
         self.env_steps = 0
         self._envs: dict[tuple[int, int], SwarmEnv] = {}
@@ -219,10 +223,13 @@ class Trainer:
 
     # ------------------------------------------------------------------ learning
     def _gradient_step(self, batch_obs: Tensor, nbr: Tensor, actions: Tensor, y: Tensor) -> Tensor:
-        q = self.q_fn(self.online, batch_obs, nbr)
-        loss = td_loss(q, actions, y)
-        self.flat.grad.zero_()
-        loss.backward()
+        if self.fused is not None:  # hand-derived gradients, equal to autograd's (tested)
+            loss = self.fused(batch_obs, nbr, actions, y)
+        else:
+            q = self.q_fn(self.online, batch_obs, nbr)
+            loss = td_loss(q, actions, y)
+            self.flat.grad.zero_()
+            loss.backward()
         if self.cfg.grad_clip is not None:
             torch.nn.utils.clip_grad_norm_([self.flat], self.cfg.grad_clip)
         self.optimizer.step()
