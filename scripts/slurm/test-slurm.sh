@@ -1,7 +1,14 @@
 #!/usr/bin/env bash
 # End-to-end test of the Slurm path on a one-node Slurm cluster on this host.
 #
-# Usage: scripts/slurm/test-slurm.sh [--keep-cluster] [--skip-clean-run]
+# Usage: scripts/slurm/test-slurm.sh [--keep-cluster] [--skip-clean-run] [--tables-only]
+#
+#   --keep-cluster    leave the cluster running at the end.
+#   --skip-clean-run  no separate uninterrupted Slurm run (step 3): the resumed
+#                     fault run alone is compared with the local run.
+#   --tables-only     build only results/tables/{train,eval}.parquet (and what
+#                     they need) instead of the whole smoke DAG, in every run.
+#   --quick           both of the above: what fits CI's time budget.
 #
 #   1. scripts/slurm/cluster.sh up (installs slurm-wlm + munge when missing).
 #   2. Local reference:  snakemake --workflow-profile workflow/profiles/default
@@ -36,14 +43,20 @@ SLURM_PROFILE=workflow/profiles/slurm
 LOCAL_PROFILE=workflow/profiles/default
 KEEP_CLUSTER=0
 SKIP_CLEAN=0
+TARGETS=()
 FAULT_PID=""
 
 for arg in "$@"; do
     case "$arg" in
         --keep-cluster) KEEP_CLUSTER=1 ;;
         --skip-clean-run) SKIP_CLEAN=1 ;;
+        --tables-only) TARGETS=(results/tables/train.parquet results/tables/eval.parquet) ;;
+        --quick)
+            SKIP_CLEAN=1
+            TARGETS=(results/tables/train.parquet results/tables/eval.parquet)
+            ;;
         -h | --help)
-            sed -n '2,27p' "${BASH_SOURCE[0]}"
+            sed -n '2,34p' "${BASH_SOURCE[0]}"
             exit 0
             ;;
         *)
@@ -148,11 +161,12 @@ log "local reference run in $WORK/local"
 copy_workflow "$WORK/local"
 t=$SECONDS
 run_snakemake "$WORK/local" "$WORK/local.log" \
-    --workflow-profile "$LOCAL_PROFILE" --cores 2 --configfile "$CONFIGFILE" \
+    "${TARGETS[@]}" --workflow-profile "$LOCAL_PROFILE" --cores 2 --configfile "$CONFIGFILE" \
     || { show_tail "$WORK/local.log"; die "local reference run failed"; }
 T_LOCAL=$((SECONDS - t))
 
-SLURM_ARGS=(--workflow-profile "$SLURM_PROFILE" --configfile "$CONFIGFILE")
+# Targets first: --configfile takes every word after it.
+SLURM_ARGS=("${TARGETS[@]}" --workflow-profile "$SLURM_PROFILE" --configfile "$CONFIGFILE")
 
 # 3. Clean Slurm run -------------------------------------------------------------
 T_SLURM=0
