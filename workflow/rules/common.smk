@@ -4,10 +4,12 @@
 
 from snakemake.utils import validate
 
-from swarmscale.config import BASELINES, ConfigError, StudyConfig, validate_config
+from swarmscale.config import BASELINES, ConfigError, StudyConfig, schema_path, validate_config
 
-# 1. JSON Schema (snakemake's own report on errors), 2. the dataclasses.
-validate(config, "../schemas/config.schema.yaml")
+# 1. JSON Schema (snakemake's own report on errors), 2. the dataclasses. The
+# schema is the installed package's copy (workflow/schemas/ links to it), so the
+# workflow and the swarmscale it runs always agree on what a valid config is.
+validate(config, str(schema_path()))
 try:
     STUDY: StudyConfig = validate_config(config)
 except ConfigError as err:

@@ -1,5 +1,5 @@
-# Zero-shot evaluation (paper Section 5.2, issue 4): every (task, variant, seed, N)
-# job runs evaluate.episodes greedy, decentralised episodes in one VMAS batch
+# Zero-shot evaluation (paper Section 5.2, issue 4): every (task, variant, seed)
+# job runs, at every N, evaluate.episodes greedy, decentralised episodes in one VMAS batch
 # and writes episodes.parquet (metrics per episode), positions.parquet (the
 # first evaluate.record_episodes episodes) and trajectories.mcap (Foxglove).
 # Baselines (random, greedy) have no checkpoint input. The aggregate rules
@@ -16,21 +16,34 @@ def positions_targets():
     ]
 
 
+def size_outputs(name):
+    """One file per evaluated swarm size N of an evaluation job (wildcards kept)."""
+    return [
+        f"{RESULTS}/eval/task={{task}}/variant={{variant}}/seed={{seed}}/n={n}/{name}"
+        for n in STUDY.evaluate.n_agents
+    ]
+
+
+# One job per (task, variant, seed) evaluates every N of evaluate.n_agents and
+# writes the per-N files: a one-size job would pay ~5 s of process start and
+# imports for ~1 s of simulation (see `swarmscale bench eval`), 2142 times over.
 rule evaluate:
     input:
         policy=policy_input,
     output:
-        episodes=f"{RESULTS}/eval/task={{task}}/variant={{variant}}/seed={{seed}}/n={{n}}/episodes.parquet",
-        positions=f"{RESULTS}/eval/task={{task}}/variant={{variant}}/seed={{seed}}/n={{n}}/positions.parquet",
-        mcap=f"{RESULTS}/eval/task={{task}}/variant={{variant}}/seed={{seed}}/n={{n}}/trajectories.mcap",
+        episodes=size_outputs("episodes.parquet"),
+        positions=size_outputs("positions.parquet"),
+        mcap=size_outputs("trajectories.mcap"),
     log:
-        f"{RESULTS}/logs/evaluate/task={{task}}/variant={{variant}}/seed={{seed}}/n={{n}}.log",
+        f"{RESULTS}/logs/evaluate/task={{task}}/variant={{variant}}/seed={{seed}}.log",
     benchmark:
-        f"{RESULTS}/benchmarks/evaluate/task={{task}}/variant={{variant}}/seed={{seed}}/n={{n}}.tsv"
+        f"{RESULTS}/benchmarks/evaluate/task={{task}}/variant={{variant}}/seed={{seed}}.tsv"
+    params:
+        sizes=list(STUDY.evaluate.n_agents),
     threads: 1
     resources:
         mem_mb=1000,
-        runtime=15,
+        runtime=30,
     script:
         "../scripts/evaluate.py"
 
