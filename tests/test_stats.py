@@ -194,3 +194,14 @@ def test_iqm_bootstrap_nan_padded_equals_loop_definition():
     idx = np.random.default_rng(2).integers(0, 3, size=(40, 3))
     loop = np.quantile([stats.iqm(scores[r]) for r in idx], [0.025, 0.975])
     np.testing.assert_allclose(a[1:], loop)
+
+
+def test_holm_matches_statsmodels():
+    rng = np.random.default_rng(11)
+    for m in (1, 2, 5, 17):
+        p = rng.uniform(0, 0.1, size=m)
+        p[0] = p[-1]  # a tie
+        ours, rej = stats.holm(p)
+        ref, ref_rej = stats.holm_statsmodels(p)
+        np.testing.assert_allclose(ours, ref, rtol=0, atol=1e-15)
+        assert rej.tolist() == ref_rej.tolist()

@@ -30,6 +30,7 @@ __all__ = [
     "spearman_cluster_bootstrap",
     "hinge_mixedlm",
     "holm",
+    "holm_statsmodels",
     "a12",
     "a12_bootstrap_ci",
     "iqm",
@@ -340,8 +341,12 @@ def hinge_mixedlm(
 
 
 def holm(p_values: np.ndarray, alpha: float = 0.05) -> tuple[np.ndarray, np.ndarray]:
-    """p_values: array (m,); Holm step-down adjustment (``multipletests(method="holm")``).
+    """p_values: array (m,); Holm step-down adjustment, as ``multipletests(method="holm")``.
 
+    The arithmetic is statsmodels' own (``p_(i) * (m - i + 1)``, running
+    maximum, capped at 1) written out here because ``multipletests``' Holm
+    branch calls ``gc.collect()`` on every call (0.1-0.2 s each with a large
+    heap, and the claims run it once per claim); a test checks the two agree.
     NaN entries are left out of the family and come back as NaN / not rejected.
 
     Args:
@@ -350,17 +355,33 @@ def holm(p_values: np.ndarray, alpha: float = 0.05) -> tuple[np.ndarray, np.ndar
 
     Returns:
         ``(p_adjusted, reject)`` arrays of shape (m,).
-
     """
     p = _check_1d(p_values, "p_values", 0)
     adj = np.full(p.shape, np.nan)
     reject = np.zeros(p.shape, dtype=bool)
-    ok = np.isfinite(p)
-    if ok.any():
-        rej, padj, _, _ = multipletests(p[ok], alpha=alpha, method="holm")
-        adj[ok] = padj
-        reject[ok] = rej
+    ok = np.flatnonzero(np.isfinite(p))
+    if ok.size:
+        order = ok[np.argsort(p[ok], kind="mergesort")]
+        m = order.size
+        stepped = np.maximum.accumulate(p[order] * np.arange(m, 0, -1))
+        adj[order] = np.minimum(stepped, 1.0)
+        reject[order] = adj[order] <= alpha
     return adj, reject
+
+
+def holm_statsmodels(p_values: np.ndarray, alpha: float = 0.05) -> tuple[np.ndarray, np.ndarray]:
+    """p_values: array (m,) of finite values; ``multipletests(method="holm")`` itself.
+
+    Args:
+        p_values: Raw p-values.
+        alpha: Family-wise error rate.
+
+    Returns:
+        ``(p_adjusted, reject)``.
+    """
+    reject, padj, _, _ = multipletests(_check_1d(p_values, "p_values"), alpha=alpha,
+                                       method="holm")
+    return padj, reject
 
 
 # --------------------------------------------------------------------------- effect sizes
