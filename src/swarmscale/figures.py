@@ -729,7 +729,7 @@ def render(
         out_stem: Output path without suffix.
         config: Run config; uses ``report.seed``, ``report.n_boot``,
             ``report.kde_sizes``, ``report.trajectory_sizes``, ``tasks`` and
-            ``ablations.groups``.
+            ``ablations.groups`` (restricted to ``ablations.run`` when given).
 
     Returns:
         The written paths.
@@ -759,5 +759,8 @@ def render(
                                  rep.get("trajectory_sizes", (15, 20, 26, 29)), geo)
     if name == "fig_zero_shot":
         return fig_zero_shot(tables.get("eval"), out_stem, rng, n_boot)
-    groups = (config.get("ablations") or {}).get("groups") or {}
+    abl = config.get("ablations") or {}
+    groups = abl.get("groups") or {}
+    if abl.get("run") is not None:
+        groups = {g: groups[g] for g in abl["run"] if g in groups}
     return fig_ablation(tables.get("eval"), groups, out_stem, rng, n_boot)
