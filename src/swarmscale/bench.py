@@ -817,7 +817,8 @@ def add_fit(df: pd.DataFrame) -> pd.DataFrame:
     return df
 
 
-TIME_COLUMNS = {"median_s": "wall clock", "cpu_median_s": "thread CPU time"}
+TIME_COLUMNS = {"median_s": "wall clock, median", "cpu_median_s": "thread CPU time, median",
+                "min_s": "wall clock, fastest block"}
 """Time columns a summary can be computed on, and their names."""
 
 
@@ -888,7 +889,8 @@ def summarise(df: pd.DataFrame, device: str = "cpu", time_col: str = "median_s"
     Args:
         df: A cost table (:data:`COLUMNS`).
         device: Rows of this device.
-        time_col: ``median_s`` (wall clock, the stored fit) or ``cpu_median_s``.
+        time_col: ``median_s`` (wall clock, the stored fit), ``cpu_median_s`` or
+            ``min_s`` (see :data:`TIME_COLUMNS`).
 
     Returns:
         A dict: ``fit`` (theory fit R^2, a, b per method), ``fit_two_terms``,
