@@ -276,6 +276,7 @@ class GATTDStep:
             and c.bias is not None and c.dropout == 0.0 for c in convs
         )
 
+    @torch.no_grad()
     def __call__(
         self, obs: Tensor, nbr: Tensor, actions: Tensor, target: Tensor,
         masks: list[Tensor] | None = None,
