@@ -43,7 +43,11 @@ agents_timed`` (``agents_timed`` = N for whole-swarm calls, 1 for ``ego``,
 too (``cpu_median_s``): on a machine shared with other jobs it excludes the
 time the benchmark is descheduled.
 ``theory_cost = K (|V| d^2 + |E| d)`` with |V|, |E| the agents updated and
-edges used by the timed call (``ego``: 1 and kk).
+edges used by the timed call (``ego``: 1 and kk; ``ego_batch``: batch_agents
+and batch_agents kk). The fit ``median_s = a theory_cost + b`` is ordinary
+least squares on the raw times, per (path, method, device), so the largest
+calls dominate it; :func:`summarise` adds per-axis R^2, local exponents and a
+two-constant fit that separate the terms.
 
 Grid: one-factor-at-a-time sweeps around a base point (``sweep`` column:
 n, d, k, K). The base point is the study's model (paper: d = 32, k = 5,
@@ -58,8 +62,7 @@ the head.
 Benchmark graph: agents uniformly at random in a square, k-NN by scipy's
 KD-tree (the same graph as :func:`swarmscale.graph.knn_edge_index` up to
 distance ties; that function's ``cdist`` is O(N^2) in time and memory and
-cannot build N = 100 000). Graph construction is never timed for
-``batched``, ``swarm`` and ``ego``.
+cannot build N = 100 000). Graph construction is timed only in ``act``.
 
 Communication per agent per step: the formula columns (``messages_per_agent
 = K kk``, ``bytes_per_agent = K kk d * 4``, Section 4.3) and the counters of
