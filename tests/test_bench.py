@@ -170,3 +170,29 @@ def test_main_quick(tmp_path, capsys):
     assert out.exists()
     text = capsys.readouterr().out
     assert "theory fit" in text and "per-agent" in text
+
+
+def _synthetic_table(time_of):
+    cfg = bench.BenchConfig(n_agents=(10, 100, 1000), hidden=(8, 16, 32), k=(1, 2, 4),
+                            layers=(1, 2, 3), base_n_agents=100)
+    rows = []
+    for p in bench.grid(cfg, ModelConfig(hidden=16, k=2, layers=1)):
+        edges = p.n_agents * p.k
+        cost = bench.theory_cost(p.n_agents, edges, p.hidden, p.layers)
+        rows.append({"sweep": p.sweep, "n_agents": p.n_agents, "hidden": p.hidden, "k": p.k,
+                     "layers": p.layers, "agents_timed": p.n_agents, "n_edges": edges,
+                     "theory_cost": cost, "median_s": time_of(p, edges, cost)})
+    return pd.DataFrame(rows)
+
+
+def test_two_constant_fit_and_exponents_on_synthetic_times():
+    df = _synthetic_table(lambda p, e, c: 2e-9 * p.layers * p.n_agents * p.hidden**2
+                          + 5e-8 * p.layers * e * p.hidden + 1e-4)
+    two = bench.fit_two_terms(df)
+    assert two["a_v"] == pytest.approx(2e-9, rel=1e-6)
+    assert two["a_e"] == pytest.approx(5e-8, rel=1e-6)
+    assert two["b"] == pytest.approx(1e-4, rel=1e-6) and two["r2"] == pytest.approx(1.0)
+    exact = bench.axis_exponents(_synthetic_table(lambda p, e, c: 3e-9 * c))
+    for sweep, e in exact.items():
+        assert e["measured"] == pytest.approx(e["theory"]), sweep
+    assert exact["n"]["theory"] == pytest.approx(1.0) and exact["K"]["theory"] == pytest.approx(1.0)
