@@ -197,3 +197,19 @@ def test_bad_checkpoints(tmp_path):
         load_policy(path, config_hash="0" * 16)
     model, loaded, meta = load_policy(path, task="go_to_position", variant="dgql")
     assert loaded == run and meta["best_episode"] == 3
+
+
+def test_flat_adam_equals_torch_adam_bitwise():
+    from swarmscale.train import FlatAdam
+
+    torch.manual_seed(0)
+    a = torch.nn.Parameter(torch.randn(50))
+    b = torch.nn.Parameter(a.detach().clone())
+    ours = FlatAdam(a, lr=1e-3)
+    ref = torch.optim.Adam([b], lr=1e-3, foreach=False)
+    for _ in range(20):
+        g = torch.randn(50)
+        a.grad, b.grad = g.clone(), g.clone()
+        ours.step()
+        ref.step()
+    assert torch.equal(a, b)

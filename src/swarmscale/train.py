@@ -148,6 +148,42 @@ def _flatten_parameters(model: nn.Module) -> nn.Parameter:
     return flat
 
 
+class FlatAdam:
+    """Adam on one flat parameter tensor, the exact update of ``torch.optim.Adam``.
+
+    Same arithmetic, in the same order, as PyTorch's single-tensor Adam
+    (no weight decay, no amsgrad), without the optimizer wrapper's per-call
+    overhead (``tests/test_train.py`` checks bit-equality with torch's).
+
+    Args:
+        param: The flat parameter (its ``.grad`` is read).
+        lr: Learning rate.
+        betas: (beta1, beta2).
+        eps: Denominator epsilon.
+    """
+
+    def __init__(self, param: Tensor, lr: float, betas: tuple[float, float] = (0.9, 0.999),
+                 eps: float = 1e-8):
+        self.param, self.lr, self.betas, self.eps = param, lr, betas, eps
+        self.exp_avg = torch.zeros_like(param)
+        self.exp_avg_sq = torch.zeros_like(param)
+        self.steps = 0
+
+    @torch.no_grad()
+    def step(self) -> None:
+        """One Adam update from ``param.grad``."""
+        beta1, beta2 = self.betas
+        grad = self.param.grad
+        self.steps += 1
+        self.exp_avg.lerp_(grad, 1 - beta1)
+        self.exp_avg_sq.mul_(beta2).addcmul_(grad, grad, value=1 - beta2)
+        bias_correction1 = 1 - beta1 ** self.steps
+        bias_correction2 = 1 - beta2 ** self.steps
+        step_size = self.lr / bias_correction1
+        denom = (self.exp_avg_sq.sqrt() / bias_correction2 ** 0.5).add_(self.eps)
+        self.param.addcdiv_(self.exp_avg, denom, value=-step_size)
+
+
 @dataclass
 class TrainResult:
     """What a training run returns besides its files."""
@@ -177,7 +213,7 @@ class Trainer:
             p.requires_grad_(False)
         self.val_net = copy.deepcopy(self.target)
         self.flat = _flatten_parameters(self.online)
-        self.optimizer = torch.optim.Adam([self.flat], lr=self.cfg.lr, foreach=False)
+        self.optimizer = FlatAdam(self.flat, lr=self.cfg.lr)
         total = self.cfg.episodes * run.task.max_steps
         self.replay = ReplayBuffer(self.cfg.buffer_capacity, self.mcfg.n_obs, reserve=total)
         self.q_fn = dense_q if self.cfg.backend == "dense" else _pyg_q
