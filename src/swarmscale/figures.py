@@ -158,16 +158,17 @@ def _seed_episode_matrix(df: pd.DataFrame, metric: str) -> np.ndarray:
 
 
 def fit_cost(bench: pd.DataFrame) -> pd.DataFrame:
-    """bench: rows of the cost table; least-squares ``median_s = a * theory_cost + b`` per path.
+    """bench: rows of the cost table; least-squares ``median_s = a * theory_cost + b`` per group.
 
     Args:
-        bench: Needs ``path``, ``median_s``, ``theory_cost`` (``device`` optional).
+        bench: Needs ``path``, ``median_s``, ``theory_cost`` (``method`` and
+            ``device`` optional; each combination is fitted on its own).
 
     Returns:
-        One row per (path, device) with ``fit_a``, ``fit_b``, ``fit_r2``.
+        One row per (path, method, device) with ``fit_a``, ``fit_b``, ``fit_r2``.
 
     """
-    keys = [c for c in ("path", "device") if c in bench.columns]
+    keys = [c for c in ("path", "method", "device") if c in bench.columns]
     out = []
     for key, g in bench.groupby(keys):
         x, y = g["theory_cost"].to_numpy(float), g["median_s"].to_numpy(float)
@@ -202,7 +203,7 @@ def fig1_cost(
     Args:
         bench: Cost benchmark table.
         out_stem: Output path without suffix.
-        fits: Per (path, device) ``fit_a``/``fit_b``/``fit_r2``; default: the
+        fits: Per (path, method, device) ``fit_a``/``fit_b``/``fit_r2``; default: the
             ``fit_*`` columns of ``bench`` if present, else :func:`fit_cost`.
         reference: Reference values, e.g. ``{"n_agents": 20, "hidden": 32, "k": 5}``.
         style: Matplotlib style file (default: the committed one).
@@ -219,7 +220,7 @@ def fig1_cost(
             for ax in axes:
                 _note(ax, "no benchmark rows")
             return _save(fig, out_stem)
-        keys = [c for c in ("path", "device") if c in bench.columns]
+        keys = [c for c in ("path", "method", "device") if c in bench.columns]
         if fits is None:
             if {"fit_a", "fit_b"} <= set(bench.columns):
                 fits = bench.groupby(keys)[["fit_a", "fit_b"] + (
@@ -255,7 +256,7 @@ def fig1_cost(
                 color = f"C{i}"
                 yerr = g["iqr_s"] / 2 * 1e3 if "iqr_s" in g else None
                 ax.errorbar(g[col], g["median_s"] * 1e3, yerr=yerr, fmt="o", color=color,
-                            label=f"{name} measured")
+                            label=name)
                 if "theory_cost" not in g:
                     continue
                 f = fits
@@ -263,19 +264,24 @@ def fig1_cost(
                     f = f[f[k] == v]
                 if len(f) and np.isfinite(f["fit_a"].iloc[0]):
                     a, b = float(f["fit_a"].iloc[0]), float(f["fit_b"].iloc[0])
-                    ax.plot(g[col], (a * g["theory_cost"] + b) * 1e3, "-", color=color,
-                            label=f"{name} theory fit")
+                    ax.plot(g[col], (a * g["theory_cost"] + b) * 1e3, "-", color=color)
             if sub[col].max() / max(sub[col].min(), 1e-12) > 30:
                 ax.set_xscale("log")
+            t = sub["median_s"][sub["median_s"] > 0]
+            if len(t) and t.max() / t.min() > 30:
                 ax.set_yscale("log")
             ax.set_xlabel(label)
             ax.set_ylabel("forward time (ms)")
             fixed = ", ".join(f"{o}={sub[o].mode().iloc[0]}" for o, _ in sweeps
                               if o != col and o in sub)
             ax.set_title(f"vs {label} ({fixed})")
-        axes[0].legend(loc="upper left")
-        fig.suptitle("Inference cost: measured vs K(N d^2 + E d)")
-        fig.tight_layout()
+        handles, labels = axes[0].get_legend_handles_labels()
+        if handles:
+            fig.legend(handles, labels, loc="lower center", ncol=min(5, len(handles)),
+                       bbox_to_anchor=(0.5, 0.0))
+        fig.suptitle("Inference cost: markers measured (median, IQR), lines fitted "
+                     "a K(N d^2 + E d) + b")
+        fig.tight_layout(rect=(0, 0.1 if handles else 0, 1, 1))
         return _save(fig, out_stem)
 
 

@@ -262,7 +262,7 @@ def figure_facts(name: str, tables: Mapping[str, pd.DataFrame | None],
             text.append("No cost benchmark rows.")
         else:
             fits = []
-            keys = [c for c in ("path", "device") if c in b]
+            keys = [c for c in ("path", "method", "device") if c in b]
             if "fit_r2" in b:
                 for key, g in b.groupby(keys):
                     key = key if isinstance(key, tuple) else (key,)
