@@ -76,3 +76,14 @@ def test_fig1_uses_sweep_column(tmp_path):
     b = bench_table()
     b["sweep"] = ["n"] * 4 + ["d"] * 3 + ["k"] * 3 + ["n"] * 4 + ["d"] * 3 + ["k"] * 3
     _assert_written(figures.fig1_cost(b, tmp_path / "cost"))
+
+
+def test_fit_cost_one_fit_per_method(tmp_path):
+    b = pd.concat([bench_table().assign(method="act"),
+                   bench_table().assign(method="swarm", median_s=lambda d: d["median_s"] * 3)])
+    fits = figures.fit_cost(b)
+    assert len(fits) == 4  # 2 paths x 2 methods
+    swarm = fits[(fits["method"] == "swarm") & (fits["path"] == "centralised")].iloc[0]
+    assert swarm["fit_a"] == pytest.approx(6e-9, rel=1e-6)
+    _assert_written(figures.fig1_cost(b.drop(columns=["fit_a", "fit_b", "fit_r2"]),
+                                      tmp_path / "cost"))
