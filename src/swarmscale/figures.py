@@ -142,9 +142,14 @@ def _draw_geometry(ax: plt.Axes, geo: Mapping[str, Any]) -> None:
                 label="obstacle", zorder=5)
 
 
-def _arena(ax: plt.Axes) -> None:
-    ax.set_xlim(-1.0, 1.0)
-    ax.set_ylim(-1.0, 1.0)
+def _arena(ax: plt.Axes, xy: pd.DataFrame | None = None) -> None:
+    """Square limits: the 2 x 2 m arena, widened if agents leave it (VMAS has no walls)."""
+    lim = 1.0
+    if xy is not None and len(xy):
+        lim = max(lim, 1.05 * float(np.nanquantile(np.abs(xy[["x", "y"]].to_numpy(float)),
+                                                   0.995)))
+    ax.set_xlim(-lim, lim)
+    ax.set_ylim(-lim, lim)
     ax.set_aspect("equal")
 
 
@@ -484,7 +489,7 @@ def fig6_kde(
                     _note(ax, f"N={n}: KDE failed ({exc})")
                     continue
                 _draw_geometry(ax, geo.get(task, DEFAULT_GEOMETRY["go_to_position"]))
-                _arena(ax)
+                _arena(ax, df[df["task"] == task])
                 ax.set_title(f"{TASK_LABELS[task]}, N={n}")
                 ax.set_xlabel("x (m)")
                 ax.set_ylabel("y (m)")
@@ -544,7 +549,7 @@ def fig7_trajectories(
                 ax.plot(tr["x"], tr["y"], color=color, linewidth=0.8)
                 ax.plot(tr["x"].iloc[-1:], tr["y"].iloc[-1:], "o", color=color, markersize=2.5)
             _draw_geometry(ax, geo)
-            _arena(ax)
+            _arena(ax, df)
             ax.set_title(f"N={n} (seed {seed}, episode {episode})")
             ax.set_xlabel("x (m)")
         axes[0, 0].set_ylabel("y (m)")
