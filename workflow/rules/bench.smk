@@ -12,7 +12,7 @@ rule bench_cost:
     benchmark:
         f"{RESULTS}/benchmarks/bench/cost.tsv"
     params:
-        bench=STUDY.raw["bench"],
+        bench=STUDY.raw.get("bench", {}),
         model=STUDY.raw["model"],
     threads: 1
     script:
