@@ -176,3 +176,30 @@ def test_evaluate_sizes_validates_every_size_first(study, policy, tmp_path):
     with pytest.raises(ValueError, match=r"at least 2 agents, got \[1\]"):
         evaluate_sizes(study, "obstacle_avoidance", "dgql", 0, outs, policy)
     assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("variant", ["dgql", "random"])
+def test_evaluate_group_across_seeds_equals_one_job_each(study, tmp_path, variant):
+    from swarmscale.evaluate import evaluate_group
+
+    paths = {}
+    for s in (0, 1):
+        run = study.run("obstacle_avoidance", "dgql", s)
+        torch.manual_seed(s)
+        paths[s] = save_policy(tmp_path / f"p{s}.pt", GraphQNetwork(run.model), run, 0, 0.0)
+        if variant != "dgql":
+            paths[s] = None
+    outs = {(s, n): tuple(outputs(tmp_path / "group" / f"{s}-{n}").values())
+            for s in (0, 1) for n in (3, 5)}
+    for p in outs.values():
+        p[0].parent.mkdir(parents=True)
+    evaluate_group(study, "obstacle_avoidance", variant, outs, paths)
+    for s, n in outs:
+        one = run_eval(study, tmp_path / "single" / f"{s}-{n}", variant=variant,
+                       policy_path=paths[s], n=n, seed=s)
+        grouped = pd.read_parquet(tmp_path / "group" / f"{s}-{n}" / "episodes.parquet")
+        pd.testing.assert_frame_equal(grouped, one)
+        pd.testing.assert_frame_equal(
+            pd.read_parquet(tmp_path / "group" / f"{s}-{n}" / "positions.parquet"),
+            pd.read_parquet(tmp_path / "single" / f"{s}-{n}" / "positions.parquet"),
+        )

@@ -18,8 +18,13 @@ the imports of ``swarmscale.evaluate`` (torch, VMAS, PyG) and of
 one-thread torch processes give 1.5x the serial throughput):
 
 * one job per (task, variant, seed, N), the DAG as it is: compute + fixed cost per job;
-* one job per (task, variant, seed) looping over all N in one process: the
-  fixed cost is paid 17x less often.
+* one job per (task, variant, seed) looping over all N in one process
+  (:func:`swarmscale.evaluate.evaluate_sizes`): the fixed cost is paid 17x
+  less often;
+* one job per (task, variant) playing all seeds of a size in one VMAS batch
+  (:func:`swarmscale.evaluate.evaluate_group`), timed directly (the ablation
+  variants' smaller seed sets are scaled linearly, which overstates them:
+  VMAS cost is nearly flat in the batch size).
 
 Throughput is reported as jobs/s, episodes/s and env steps/s (one env step
 = one step of one episode, i.e. N agent-steps).
@@ -29,6 +34,7 @@ from __future__ import annotations
 
 import argparse
 import logging
+import os
 import subprocess
 import sys
 import tempfile
@@ -74,7 +80,7 @@ def time_job(study: StudyConfig, task: str, variant: str, n: int, policy: Path |
 
     parts: dict[str, float] = {}
     orig = {name: getattr(ev, name) for name in
-            ("rollout", "episode_metrics", "write_table", "write_trajectories")}
+            ("rollout_blocks", "episode_metrics", "write_table", "write_trajectories")}
 
     def timed(name):
         def wrapper(*args, **kwargs):
@@ -90,7 +96,7 @@ def time_job(study: StudyConfig, task: str, variant: str, n: int, policy: Path |
     try:
         t0 = time.perf_counter()
         out = root / f"{task}-{variant}-{n}"
-        ev.evaluate(study, task, variant, 0, n, policy, out / "episodes.parquet",
+        ev.evaluate(study, task, variant, study.seeds[0], n, policy, out / "episodes.parquet",
                     out / "positions.parquet", out / "trajectories.mcap", threads=1)
         parts["total"] = time.perf_counter() - t0
     finally:
@@ -98,6 +104,21 @@ def time_job(study: StudyConfig, task: str, variant: str, n: int, policy: Path |
             setattr(ev, name, fn)
     parts["mcap_bytes"] = float((out / "trajectories.mcap").stat().st_size)
     return parts
+
+
+def time_group(study: StudyConfig, task: str, variant: str, n: int,
+               ckpts: dict[int, Path | None], root: Path) -> float:
+    """Wall seconds of one (task, variant, N) over every seed in one VMAS batch."""
+    from swarmscale.evaluate import evaluate_group
+
+    outs = {}
+    for s in ckpts:
+        d = root / f"group-{task}-{variant}-{s}-{n}"
+        d.mkdir(parents=True, exist_ok=True)
+        outs[(s, n)] = (d / "episodes.parquet", d / "positions.parquet", d / "trajectories.mcap")
+    t0 = time.perf_counter()
+    evaluate_group(study, task, variant, outs, ckpts, threads=1)
+    return time.perf_counter() - t0
 
 
 def batch_factor(study: StudyConfig, n: int) -> dict[str, float]:
@@ -115,7 +136,8 @@ def batch_factor(study: StudyConfig, n: int) -> dict[str, float]:
     return out
 
 
-def project(label, jobs, fits, fixed, episodes_per_job, steps, rate, cores, efficiency) -> None:
+def project(label, jobs, fits, fixed, episodes_per_job, steps, rate, cores, efficiency,
+            n_main_seeds) -> None:
     """Print the projected wall time of ``jobs`` in the three job layouts."""
     compute = 0.0
     mbytes = 0.0
@@ -138,6 +160,20 @@ def project(label, jobs, fits, fixed, episodes_per_job, steps, rate, cores, effi
           f"(fixed per-job cost {len(jobs) * fixed / per_job:.0%} of it)")
     print(f"    one job per (task, variant, seed):    {per_group / rate / 60:5.1f} min")
     print(f"    compute only:                         {compute / rate / 60:5.1f} min")
+    if all("group" in f for f in fits.values()):
+        per_size = {}
+        for task, variant, seed, n in jobs:
+            kind = variant if variant in BASELINES else "learned"
+            per_size.setdefault((task, variant, n), (kind, set()))[1].add(seed)
+        grouped = 0.0
+        for (task, _, n), (kind, seeds) in per_size.items():
+            # measured with every main seed in the batch; scaled for smaller seed sets
+            grouped += fits[(task, kind)]["group"](n) * len(seeds) / n_main_seeds
+        variants = {(t, v) for t, v, _ in groups}
+        total = grouped + len(variants) * fixed
+        print(f"    one job per (task, variant), all seeds of a size in one VMAS batch "
+              f"(evaluate_group): {total / rate / 60:5.1f} min ({len(variants)} jobs; "
+              f"compute {grouped:.0f} s serial)")
 
 
 def _fit(ns: Sequence[int], ts: Sequence[float]):
@@ -154,6 +190,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--sizes", nargs="+", type=int, default=None,
                         help="sample swarm sizes (default: min, middle, max of evaluate.n_agents)")
     parser.add_argument("--cores", type=int, default=2)
+    parser.add_argument("--no-group", action="store_true",
+                        help="skip timing the all-seeds-in-one-batch layout (evaluate_group)")
     parser.add_argument("--efficiency", type=float, default=0.75,
                         help="parallel efficiency of --cores one-thread jobs (DESIGN.md: 1.5/2)")
     args = parser.parse_args(argv)
@@ -162,19 +200,25 @@ def main(argv: Sequence[str] | None = None) -> int:
     sizes_all = sorted(set(study.evaluate.n_agents))
     sizes = args.sizes or sorted({sizes_all[0], sizes_all[len(sizes_all) // 2], sizes_all[-1]})
     torch.set_num_threads(1)
+    load_before = os.getloadavg()
     overhead = fixed_overhead()
     kinds = ["learned", *study.baselines]
     fits: dict[tuple[str, str], dict[str, object]] = {}
     rows = []
+    group_rows = []
     with tempfile.TemporaryDirectory() as tmp:
         root = Path(tmp)
         from swarmscale.checkpoint import save_policy
         from swarmscale.model import GraphQNetwork
 
         for task in study.tasks:
-            run = study.run(task, study.variants[0], 0)
-            torch.manual_seed(0)
-            ckpt = save_policy(root / task / "policy.pt", GraphQNetwork(run.model), run, 0, 0.0)
+            seed_ckpts = {}
+            for s in study.seeds:  # one random-init checkpoint per seed (same weights)
+                run = study.run(task, study.variants[0], s)
+                torch.manual_seed(0)
+                seed_ckpts[s] = save_policy(root / task / f"policy-{s}.pt",
+                                            GraphQNetwork(run.model), run, 0, 0.0)
+            ckpt = seed_ckpts[study.seeds[0]]
             for kind in kinds:
                 variant = study.variants[0] if kind == "learned" else kind
                 times, mb = [], []
@@ -185,17 +229,30 @@ def main(argv: Sequence[str] | None = None) -> int:
                     mb.append(p["mcap_bytes"] / 1e6)
                     rows.append((task, kind, n, p))
                 fits[(task, kind)] = {"time": _fit(sizes, times), "mb": _fit(sizes, mb)}
+                if not args.no_group:
+                    ckpts = {s: (seed_ckpts[s] if kind == "learned" else None)
+                             for s in study.seeds}
+                    gt = [time_group(study, task, variant, n, ckpts, root) for n in sizes]
+                    fits[(task, kind)]["group"] = _fit(sizes, gt)
+                    group_rows.append((task, kind, gt))
 
+    for task, kind, gt in group_rows:
+        per = ", ".join(f"N={n}: {t:.2f} s" for n, t in zip(sizes, gt, strict=True))
+        print(f"{task:<20}{kind:<9} all {len(study.seeds)} seeds in one batch "
+              f"(evaluate_group): {per}")
     batch = batch_factor(study, sizes[len(sizes) // 2])
     ev = study.evaluate
     steps = max(study.task_configs[t].max_steps for t in study.tasks)
+    load = os.getloadavg()
+    print(f"load average before/after: {load_before[0]:.1f} / {load[0]:.1f} on "
+          f"{os.cpu_count()} CPUs (timings are inflated when it exceeds the cores in use)")
     print(f"fixed per-job cost (fresh interpreter): python {overhead['python']:.2f} s, "
           f"+ swarmscale.evaluate imports {overhead['imports']:.2f} s, "
           f"+ snakemake {overhead['snakemake']:.2f} s")
     print(f"{'task':<20}{'policy':<9}{'N':>4}{'total s':>9}{'rollout':>9}{'metrics':>9}"
           f"{'parquet':>9}{'mcap':>8}{'MB':>7}")
     for task, kind, n, p in rows:
-        print(f"{task:<20}{kind:<9}{n:>4}{p['total']:>9.2f}{p.get('rollout', 0):>9.2f}"
+        print(f"{task:<20}{kind:<9}{n:>4}{p['total']:>9.2f}{p.get('rollout_blocks', 0):>9.2f}"
               f"{p.get('episode_metrics', 0):>9.3f}{p.get('write_table', 0):>9.3f}"
               f"{p.get('write_trajectories', 0):>8.2f}{p['mcap_bytes'] / 1e6:>7.2f}")
 
@@ -206,7 +263,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     for label, jobs in (("paper (main variants + baselines)", paper),
                         ("whole DAG (ablations included)", study.eval_jobs())):
         project(label, jobs, fits, overhead["snakemake"], ev.episodes, steps,
-                args.cores * args.efficiency, args.cores, args.efficiency)
+                args.cores * args.efficiency, args.cores, args.efficiency, len(study.seeds))
     return 0
 
 

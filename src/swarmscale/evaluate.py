@@ -16,9 +16,11 @@ whatever the variant and training seed, so every policy of a task meets the
 same start states at a given (N, e). Start states do not depend on the task
 name either, only on the task's spawn distribution.
 
-:func:`evaluate_sizes` does the same for several sizes of one policy in one
-process (identical files; the per-job imports and checkpoint load are paid
-once).
+:func:`evaluate_sizes` (several sizes of one policy) and
+:func:`evaluate_group` (several seeds and sizes of one variant, all seeds of a
+size in one VMAS batch) write the same files in one process: the per-job
+imports and checkpoint loads are paid once, and VMAS, whose step cost is
+nearly flat in the batch size, runs fewer, larger batches.
 
 Inputs are validated before any compute (swarm size, task, variant,
 checkpoint file, task and variant of the checkpoint), and the three outputs
@@ -32,6 +34,7 @@ import dataclasses
 import hashlib
 import logging
 import os
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -94,6 +97,42 @@ def rollout(
     rewards = []
     for _ in range(task.max_steps):
         actions = policy.act(obs, k)
+        obs, reward = env.step(actions)
+        positions.append(env.positions().clone())
+        rewards.append(reward.clone())
+    return torch.stack(positions), torch.stack(rewards)
+
+
+@torch.no_grad()
+def rollout_blocks(
+    policies: Sequence[tuple[Policy, int]], task: TaskConfig, n_agents: int, seeds: list[int],
+) -> tuple[Tensor, Tensor]:
+    """Episodes of several policies in ONE VMAS batch: block ``j`` is policy ``j``.
+
+    Every policy plays the same ``seeds``; policy ``j`` acts on (and only
+    sees) environments ``j * E .. (j + 1) * E - 1``. VMAS's cost per step is
+    mostly per-agent Python overhead, nearly flat in the batch size, so this
+    is several times cheaper than one batch per policy, with the same values
+    (environments do not interact).
+
+    Args:
+        policies: ``(policy, k)`` per block.
+        task: The task.
+        n_agents: Swarm size N.
+        seeds: The E start-state seeds every policy plays.
+
+    Shapes:
+        output: positions (T + 1, P * E, N, 2), rewards (T, P * E, N); block j = rows j*E..
+    """
+    e = len(seeds)
+    env = SwarmEnv(task, n_agents, num_envs=e * len(policies))
+    obs = env.reset(list(seeds) * len(policies))
+    positions = [env.positions().clone()]
+    rewards = []
+    for _ in range(task.max_steps):
+        actions = torch.cat(
+            [p.act(obs[j * e:(j + 1) * e], k) for j, (p, k) in enumerate(policies)]
+        )
         obs, reward = env.step(actions)
         positions.append(env.positions().clone())
         rewards.append(reward.clone())
@@ -251,21 +290,87 @@ def _write_outputs(
             src.unlink(missing_ok=True)
 
 
+def evaluate_group(
+    study: StudyConfig,
+    task: str,
+    variant: str,
+    outputs: Mapping[tuple[int, int], Sequence[str | Path]],
+    policy_paths: Mapping[int, str | Path | None],
+    threads: int | None = 1,
+) -> dict[tuple[int, int], pd.DataFrame]:
+    """Evaluate the policies of several seeds of one variant at several sizes, in one process.
+
+    Writes exactly the files that :func:`evaluate` writes for each (seed, N),
+    but pays the imports and checkpoint loads once and plays all seeds of a
+    size in one VMAS batch (:func:`rollout_blocks`).
+
+    Args:
+        study: The validated study config.
+        task: Task name.
+        variant: Variant name (learned) or a baseline name.
+        outputs: (seed, N) -> (episodes.parquet, positions.parquet, trajectories.mcap).
+        policy_paths: seed -> checkpoint of a learned variant (None or empty for baselines).
+        threads: Torch intra-op threads (None: leave as is).
+
+    Returns:
+        (seed, N) -> its episodes table (as written).
+
+    Raises:
+        ValueError, ConfigError, CheckpointError: On bad inputs, before any
+            compute and before anything is written.
+    """
+    keys = [(int(s), int(n)) for s, n in outputs]
+    _check_sizes(sorted({n for _, n in keys}))
+    outs = {(int(s), int(n)): [Path(p) for p in paths] for (s, n), paths in outputs.items()}
+    every = [p for paths in outs.values() for p in paths]
+    if any(len(paths) != 3 for paths in outs.values()) or len(set(every)) != len(every):
+        raise ValueError("outputs: need three distinct paths per (seed, N)")
+    missing = sorted({s for s, _ in keys} - {int(s) for s in policy_paths})
+    if missing:
+        raise ValueError(f"policy_paths: no entry for seed(s) {missing}")
+    ev: EvalConfig = study.evaluate
+    sizes = sorted({n for _, n in keys})
+    seeds = {n: episode_seeds(ev.seed, n, ev.episodes) for n in sizes}
+    resolved = {
+        s: resolve_policy(study, task, variant, s, policy_paths[s])
+        for s in sorted({s for s, _ in keys})
+    }
+    if threads is not None:
+        torch.set_num_threads(int(threads))
+    results = {}
+    e = ev.episodes
+    for n in sizes:
+        block = [s for s in sorted(resolved) if (s, n) in outs]
+        log.info("evaluating %s/%s seeds=%s at N=%d: %d episodes each", task, variant, block,
+                 n, e)
+        # learned policies are stateless; a baseline starts afresh in every job (its
+        # generator from the job's seed), exactly as in a one-size job
+        policies = [
+            (make_baseline(variant, resolved[s][1].task, s) if variant in BASELINES
+             else resolved[s][0], resolved[s][1].model.k)
+            for s in block
+        ]
+        positions, rewards = rollout_blocks(policies, study.task_configs[task], n, seeds[n])
+        for j, s in enumerate(block):
+            _, run, extra = resolved[s]
+            pos, rew = positions[:, j * e:(j + 1) * e], rewards[:, j * e:(j + 1) * e]
+            metrics = episode_metrics(pos, rew, run.task, ev)
+            episodes = episodes_frame(run, n, seeds[n], metrics)
+            _write_outputs(run, ev, n, seeds[n], pos.contiguous(), episodes, extra, outs[(s, n)])
+            results[(s, n)] = episodes
+    return results
+
+
 def evaluate_sizes(
     study: StudyConfig,
     task: str,
     variant: str,
     seed: int,
-    outputs: dict[int, tuple[str | Path, str | Path, str | Path]],
+    outputs: Mapping[int, Sequence[str | Path]],
     policy_path: str | Path | None,
     threads: int | None = 1,
 ) -> dict[int, pd.DataFrame]:
-    """Evaluate one policy at several swarm sizes in one process.
-
-    The same as calling :func:`evaluate` once per size (identical files), but
-    the imports, the config validation and the checkpoint load are paid once:
-    the per-job fixed cost dominates a one-size job (see
-    :mod:`swarmscale.bench_eval`).
+    """Evaluate one policy at several swarm sizes in one process (:func:`evaluate_group`).
 
     Args:
         study: The validated study config.
@@ -278,32 +383,12 @@ def evaluate_sizes(
 
     Returns:
         Swarm size -> its episodes table (as written).
-
-    Raises:
-        ValueError, ConfigError, CheckpointError: On bad inputs, before any
-            compute and before anything is written.
     """
-    sizes = [int(n) for n in outputs]
-    _check_sizes(sizes)
-    outs = {int(n): [Path(p) for p in paths] for n, paths in outputs.items()}
-    every = [p for paths in outs.values() for p in paths]
-    if any(len(paths) != 3 for paths in outs.values()) or len(set(every)) != len(every):
-        raise ValueError("outputs: need three distinct paths per swarm size")
-    ev: EvalConfig = study.evaluate
-    seeds = {n: episode_seeds(ev.seed, n, ev.episodes) for n in sizes}
-    policy, run, extra = resolve_policy(study, task, variant, int(seed), policy_path)
-    if threads is not None:
-        torch.set_num_threads(int(threads))
-    results = {}
-    for n in sizes:
-        log.info("evaluating %s/%s/seed=%s at N=%d: %d episodes", task, variant, seed, n,
-                 ev.episodes)
-        positions, rewards = rollout(policy, run.task, n, seeds[n], run.model.k)
-        metrics = episode_metrics(positions, rewards, run.task, ev)
-        episodes = episodes_frame(run, n, seeds[n], metrics)
-        _write_outputs(run, ev, n, seeds[n], positions, episodes, extra, outs[n])
-        results[n] = episodes
-    return results
+    out = evaluate_group(
+        study, task, variant, {(int(seed), int(n)): p for n, p in outputs.items()},
+        {int(seed): policy_path}, threads,
+    )
+    return {n: df for (_, n), df in out.items()}
 
 
 def evaluate(
