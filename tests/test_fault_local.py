@@ -171,7 +171,9 @@ def _train_outputs(job: dict[str, str]) -> list[str]:
     return [p.strip() for p in job.get("output", "").split(",") if p.strip()]
 
 
-def test_kill_minus_nine_mid_train_then_resume_gives_identical_tables(tmp_path: Path) -> None:
+def test_kill_minus_nine_mid_train_then_resume_gives_identical_tables(
+    tmp_path: Path, request: pytest.FixtureRequest
+) -> None:
     _need_dag()
     killed = _copy_workflow(tmp_path / "killed")
 
@@ -218,7 +220,11 @@ def test_kill_minus_nine_mid_train_then_resume_gives_identical_tables(tmp_path: 
     _check_ok(done, "dry run after the resume")
     assert "Nothing to be done" in done.stdout + done.stderr, done.stdout[-3000:]
 
-    # 4. Same values as a run that was never interrupted.
-    clean = _copy_workflow(tmp_path / "clean")
-    _check_ok(_run(clean), "uninterrupted run")
+    # 4. Same values as a run that was never interrupted: the session's shared
+    #    smoke run (conftest.smoke_run) when there is one, else our own.
+    try:
+        clean = Path(request.getfixturevalue("smoke_run"))
+    except pytest.FixtureLookupError:
+        clean = _copy_workflow(tmp_path / "clean")
+        _check_ok(_run(clean), "uninterrupted run")
     assert tables_equal(clean, killed, tables=("train", "eval")) == []
