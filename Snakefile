@@ -17,8 +17,8 @@ include: "workflow/rules/common.smk"
 include: "workflow/rules/train.smk"
 include: "workflow/rules/evaluate.smk"
 include: "workflow/rules/bench.smk"
-include: "workflow/rules/report.smk"
 include: "workflow/rules/ablate.smk"
+include: "workflow/rules/report.smk"
 
 
 rule all:

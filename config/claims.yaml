@@ -103,7 +103,8 @@ claims:
     text: >-
       Same claim as c1 on the paper's count, pairs (i, t) with ||p_i^t - o|| <= R
       ("obstacle-collision frequency", Section 5.2). Reported for comparison only:
-      with a solid obstacle this count is zero by construction.
+      with a solid obstacle it fires only when VMAS's soft contact lets an agent
+      centre sink more than one agent radius into the obstacle.
     source: Section 5.2; Section 5.3.2
     tasks: [obstacle_avoidance]
     table: eval

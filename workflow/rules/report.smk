@@ -27,9 +27,20 @@ def figure_files(name):
     return [f"{RESULTS}/figures/{name}.pdf", f"{RESULTS}/figures/{name}.png"]
 
 
+RESOLVED_CONFIG = f"{RESULTS}/config.resolved.json"
+
+
 def manifest_entries():
-    """Every artefact MANIFEST.tsv lists, mapped to the rule that writes it."""
+    """Every artefact MANIFEST.tsv lists (and the archive bundles), mapped to its rule.
+
+    Per-episode MCAP trajectories are not listed: they are large, and the
+    tables hold every metric computed from them.
+    """
     entries = {path: TABLE_RULES[name] for name, path in TABLES.items()}
+    entries.update({path: "train" for path in train_targets("policy.pt")})
+    entries.update({path: "train" for path in train_targets("curve.parquet")})
+    entries.update({path: "ablation_group" for path in ablation_targets()})
+    entries[RESOLVED_CONFIG] = "resolved_config"
     entries.update({CLAIMS: "stats_claims", CLAIMS_DETAIL: "stats_claims"})
     for name in FIGURE_NAMES:
         entries.update({path: f"figure_{name}" for path in figure_files(name)})
@@ -166,6 +177,16 @@ rule report_text:
     threads: 1
     script:
         "../scripts/report_text.py"
+
+
+rule resolved_config:
+    output:
+        RESOLVED_CONFIG,
+    log:
+        f"{RESULTS}/logs/report/resolved_config.log",
+    threads: 1
+    script:
+        "../scripts/resolved_config.py"
 
 
 rule manifest:

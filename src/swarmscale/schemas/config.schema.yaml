@@ -446,4 +446,28 @@ properties:
     properties: {}
   report:
     type: object
-    description: report settings (issue 7)
+    additionalProperties: false
+    required:
+    - seed
+    - n_boot
+    - kde_sizes
+    - trajectory_sizes
+    - claims
+    properties:
+      seed:
+        type: integer
+        minimum: 0
+      n_boot:
+        type: integer
+        minimum: 1
+      kde_sizes: &id005
+        type: array
+        items:
+          type: integer
+          minimum: 2
+        minItems: 1
+        uniqueItems: true
+      trajectory_sizes: *id005
+      claims:
+        type: string
+        minLength: 1
