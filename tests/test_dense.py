@@ -98,3 +98,22 @@ def test_hand_derived_step_supports_only_gat():
 
     assert not GATTDStep.supports(GraphQNetwork(ModelConfig(aggregator="gcn")))
     assert GATTDStep.supports(GraphQNetwork(ModelConfig()))
+
+
+@pytest.mark.parametrize("self_loops", [True, False])
+def test_block_indices_equal_per_batch_indices(self_loops):
+    from swarmscale.dense import GATTDStep
+
+    torch.manual_seed(0)
+    model = GraphQNetwork(ModelConfig(self_loops=self_loops, dropout=0.0))
+    step = GATTDStep(model)
+    obs = torch.randn(3, 4, 6, 6)
+    nbr = knn_neighbours(obs[..., :2].reshape(12, 6, 2), 5).view(3, 4, 6, 5)
+    actions, y = torch.randint(0, 9, (4, 6)), torch.randn(4, 6)
+    for c, index in enumerate(step.indices(nbr)):
+        model.zero_grad()
+        a = step(obs[c], nbr[c], actions, y)
+        ga = [p.grad.clone() for p in model.parameters()]
+        b = step(obs[c], nbr[c], actions, y, index=index)
+        assert torch.equal(a, b)
+        assert all(torch.equal(g, p.grad) for g, p in zip(ga, model.parameters(), strict=True))

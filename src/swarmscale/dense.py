@@ -276,10 +276,25 @@ class GATTDStep:
             and c.bias is not None and c.dropout == 0.0 for c in convs
         )
 
+    def indices(self, nbr: Tensor) -> list[tuple[Tensor, Tensor]]:
+        """Gather/scatter indices of a block of batches, computed once.
+
+        Shapes:
+            nbr: (count, B, N, kk) -> count x (index (B*N*S,), positions (B*N*S,))
+        """
+        c, b, n, kk = nbr.shape
+        src = _sources(nbr.reshape(c * b, n, kk), self.convs[0].add_self_loops)
+        src = src.view(c, b, n, -1)
+        node = (torch.arange(b) * n).view(1, b, 1, 1)
+        gidx = (src + node).reshape(c, -1)
+        rows = (torch.arange(b * n) * n).view(1, b, n, 1)
+        pos = (rows + src).reshape(c, -1)
+        return list(zip(gidx.unbind(0), pos.unbind(0), strict=True))
+
     @torch.no_grad()
     def __call__(
         self, obs: Tensor, nbr: Tensor, actions: Tensor, target: Tensor,
-        masks: list[Tensor] | None = None,
+        masks: list[Tensor] | None = None, index: tuple[Tensor, Tensor] | None = None,
     ) -> Tensor:
         """Compute the loss and write every parameter's gradient into ``p.grad``.
 
@@ -293,21 +308,45 @@ class GATTDStep:
             target: TD targets y.
             masks: Optional dropout masks (already scaled by 1 / (1 - p)), one
                 per layer, shape (B * N, hidden).
+            index: Optional precomputed ``indices(...)`` entry of this batch.
 
         Shapes:
             obs: (B, N, n_obs); nbr: (B, N, kk); actions: (B, N); target: (B, N) -> ()
         """
         model = self.model
         b, n, _ = obs.shape
-        m = b * n
         p_drop = model.dropout.p if model.training else 0.0
+        if p_drop > 0 and masks is None:
+            masks = [
+                (torch.rand(b * n, conv.out_channels) >= p_drop).to(obs.dtype).div_(1 - p_drop)
+                for conv in self.convs
+            ]
+        if p_drop == 0:
+            masks = None
+        if index is None:
+            src = _sources(nbr, self.convs[0].add_self_loops)
+            index = (flat_neighbour_index(src), _dense_positions(src))
+        loss, new = self._grads(obs, index, actions, target, masks)
+        if all(p.grad is not None for p in self.params):
+            torch._foreach_copy_([p.grad for p in self.params], new)
+        else:
+            for p, g in zip(self.params, new, strict=True):
+                p.grad = g.clone()
+        return loss
+
+    def _grads(
+        self, obs: Tensor, index: tuple[Tensor, Tensor], actions: Tensor, target: Tensor,
+        masks: list[Tensor] | None,
+    ) -> tuple[Tensor, list[Tensor]]:
+        """Loss and gradients in parameter order (pure tensor code, compilable)."""
+        model = self.model
+        b, n, _ = obs.shape
+        m = b * n
         h = obs.reshape(m, -1)
         saved = []
+        gidx, pos = index  # (M * S): sources in the flat node axis / in (B * N * N)
+        s_ = gidx.shape[0] // m
         for li, conv in enumerate(self.convs):
-            src = _sources(nbr, conv.add_self_loops)
-            gidx = flat_neighbour_index(src)  # (M * S)
-            pos = _dense_positions(src)  # (M * S) into (B * N * N)
-            s_ = src.shape[-1]
             w = conv.lin.weight
             att = torch.stack([conv.att_src.view(-1), conv.att_dst.view(-1)], dim=1)  # (C, 2)
             z = h @ w.t()  # (M, C)
@@ -319,9 +358,8 @@ class GATTDStep:
             wmat = wmat.view(b, n, n)
             out = torch.bmm(wmat, z.view(b, n, -1)).view(m, -1) + conv.bias
             y_act = model.act(out)
-            if p_drop > 0:
-                mask = masks[li] if masks is not None else (
-                    (torch.rand_like(y_act) >= p_drop).to(y_act.dtype).div_(1 - p_drop))
+            if masks is not None:
+                mask = masks[li]
                 h_next = y_act * mask
             else:
                 mask = None
@@ -375,10 +413,4 @@ class GATTDStep:
             grads[self._slot[id(conv.lin.weight)]] = d_z.t() @ h
             if li > 0:
                 dh = d_z @ conv.lin.weight
-        new = [grads[i] for i in range(len(self.params))]
-        if all(p.grad is not None for p in self.params):
-            torch._foreach_copy_([p.grad for p in self.params], new)
-        else:
-            for p, g in zip(self.params, new, strict=True):
-                p.grad = g.clone()
-        return loss.detach()
+        return loss, [grads[i] for i in range(len(self.params))]

@@ -258,9 +258,12 @@ class Trainer:
         self.target.load_state_dict(self.online.state_dict())
 
     # ------------------------------------------------------------------ learning
-    def _gradient_step(self, batch_obs: Tensor, nbr: Tensor, actions: Tensor, y: Tensor) -> Tensor:
+    def _gradient_step(
+        self, batch_obs: Tensor, nbr: Tensor, actions: Tensor, y: Tensor,
+        index: tuple[Tensor, Tensor] | None = None,
+    ) -> Tensor:
         if self.fused is not None:  # hand-derived gradients, equal to autograd's (tested)
-            loss = self.fused(batch_obs, nbr, actions, y)
+            loss = self.fused(batch_obs, nbr, actions, y, index=index)
         else:
             q = self.q_fn(self.online, batch_obs, nbr)
             loss = td_loss(q, actions, y)
@@ -296,9 +299,11 @@ class Trainer:
                     )
                     y = td_target(part.rewards, next_q.view(*part.rewards.shape, -1),
                                   self.cfg.gamma)
+                index = self.fused.indices(part.nbr) if self.fused is not None else None
                 for s in range(seg):
                     losses.append(self._gradient_step(
-                        part.obs[s], part.nbr[s], part.actions[s], y[s]))
+                        part.obs[s], part.nbr[s], part.actions[s], y[s],
+                        None if index is None else index[s]))
                 self.grad_steps += seg
                 if self.grad_steps % period == 0:
                     self._sync_target()
