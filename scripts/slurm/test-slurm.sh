@@ -9,6 +9,10 @@
 #   --tables-only     build only results/tables/{train,eval}.parquet (and what
 #                     they need) instead of the whole smoke DAG, in every run.
 #   --quick           both of the above: what fits CI's time budget.
+#   --reference DIR   skip the local run (step 2) and compare with the tables
+#                     of an earlier local run of the same config in DIR (a
+#                     workflow directory with results/tables/), e.g. the
+#                     checkout after `make smoke`.
 #
 #   1. scripts/slurm/cluster.sh up (installs slurm-wlm + munge when missing).
 #   2. Local reference:  snakemake --workflow-profile workflow/profiles/default
@@ -26,8 +30,9 @@
 #      metadata ignored).
 #   6. scripts/slurm/cluster.sh down (unless --keep-cluster).
 #
-# Each run works on its own copy of the workflow under $SWARMSCALE_TEST_DIR
-# (default: a fresh mktemp dir), so the repository's results/ is untouched.
+# Each run works on its own copy of one snapshot of the checkout (taken at the
+# start, package included) under $SWARMSCALE_TEST_DIR (default: a fresh
+# mktemp dir), so the repository's results/ is untouched.
 # Environment: SWARMSCALE_TEST_DIR, SWARMSCALE_TEST_CONFIG (config/smoke.yaml),
 # SWARMSCALE_TEST_TIMEOUT (seconds to wait for a running train job, 900),
 # SWARMSCALE_SLURM_DIR (cluster state dir, as for cluster.sh).
@@ -44,10 +49,18 @@ LOCAL_PROFILE=workflow/profiles/default
 KEEP_CLUSTER=0
 SKIP_CLEAN=0
 TARGETS=()
+REFERENCE=""
 FAULT_PID=""
 
-for arg in "$@"; do
+while (($#)); do
+    arg="$1"
+    shift
     case "$arg" in
+        --reference)
+            (($#)) || { echo "--reference needs a directory" >&2; exit 2; }
+            REFERENCE="$(cd "$1" && pwd)" || exit 2
+            shift
+            ;;
         --keep-cluster) KEEP_CLUSTER=1 ;;
         --skip-clean-run) SKIP_CLEAN=1 ;;
         --tables-only) TARGETS=(results/tables/train.parquet results/tables/eval.parquet) ;;
@@ -56,7 +69,7 @@ for arg in "$@"; do
             TARGETS=(results/tables/train.parquet results/tables/eval.parquet)
             ;;
         -h | --help)
-            sed -n '2,34p' "${BASH_SOURCE[0]}"
+            sed -n '2,37p' "${BASH_SOURCE[0]}"
             exit 0
             ;;
         *)
@@ -102,21 +115,28 @@ cleanup() {
 }
 trap cleanup EXIT
 
-# copy_workflow DEST: the repository without outputs, state, venv and git.
-copy_workflow() {
-    mkdir -p "$1"
-    tar -C "$REPO" \
+# copy_tree SRC DEST: a workflow tree without outputs, state, venv and git.
+copy_tree() {
+    mkdir -p "$2"
+    tar -C "$1" \
         --exclude=./.git --exclude=./.venv --exclude=./results --exclude=./.snakemake \
         --exclude=__pycache__ --exclude='*.egg-info' --exclude=./.pytest_cache \
         --exclude=./.ruff_cache --exclude=./.gl \
-        -cf - . | tar -C "$1" -xf -
+        -cf - . | tar -C "$2" -xf -
 }
 
+# copy_workflow DEST: a copy of the snapshot taken at the start, so that every
+# run sees the same code even while the checkout changes.
+copy_workflow() { copy_tree "$WORK/snapshot" "$1"; }
+
 # run_snakemake DIR LOG ARGS...: snakemake in DIR, output to LOG; returns its rc.
+# The package is imported from DIR/src (ahead of the editable install), also
+# inside the Slurm jobs (sbatch --export=ALL).
 run_snakemake() {
     local dir="$1" out="$2"
     shift 2
-    (cd "$dir" && exec snakemake "$@") >"$out" 2>&1
+    (cd "$dir" && PYTHONPATH="$dir/src${PYTHONPATH:+:$PYTHONPATH}" exec snakemake "$@") \
+        >"$out" 2>&1
 }
 
 show_tail() { echo "--- tail of $1" >&2; tail -n 40 "$1" >&2; }
@@ -147,6 +167,7 @@ compare_tables() {
 }
 
 T0=$SECONDS
+copy_tree "$REPO" "$WORK/snapshot"
 
 # 1. Cluster -------------------------------------------------------------------
 log "bringing the cluster up"
@@ -157,13 +178,24 @@ T_UP=$((SECONDS - t))
 touch "$JOBCOMP"
 
 # 2. Local reference -------------------------------------------------------------
-log "local reference run in $WORK/local"
-copy_workflow "$WORK/local"
-t=$SECONDS
-run_snakemake "$WORK/local" "$WORK/local.log" \
-    "${TARGETS[@]}" --workflow-profile "$LOCAL_PROFILE" --cores 2 --configfile "$CONFIGFILE" \
-    || { show_tail "$WORK/local.log"; die "local reference run failed"; }
-T_LOCAL=$((SECONDS - t))
+T_LOCAL=0
+if [[ -n "$REFERENCE" ]]; then
+    LOCAL_DIR="$REFERENCE"
+    log "local reference: existing run in $LOCAL_DIR"
+else
+    LOCAL_DIR="$WORK/local"
+    log "local reference run in $LOCAL_DIR"
+    copy_workflow "$LOCAL_DIR"
+    t=$SECONDS
+    run_snakemake "$LOCAL_DIR" "$WORK/local.log" \
+        "${TARGETS[@]}" --workflow-profile "$LOCAL_PROFILE" --cores 2 --configfile "$CONFIGFILE" \
+        || { show_tail "$WORK/local.log"; die "local reference run failed"; }
+    T_LOCAL=$((SECONDS - t))
+fi
+for table in train eval; do
+    [[ -f "$LOCAL_DIR/results/tables/$table.parquet" ]] \
+        || die "no results/tables/$table.parquet in the local reference $LOCAL_DIR"
+done
 
 # Targets first: --configfile takes every word after it.
 SLURM_ARGS=("${TARGETS[@]}" --workflow-profile "$SLURM_PROFILE" --configfile "$CONFIGFILE")
@@ -178,7 +210,7 @@ if ((!SKIP_CLEAN)); then
         || { show_tail "$WORK/slurm.log"; die "slurm run failed"; }
     T_SLURM=$((SECONDS - t))
     check_went_through_slurm "$WORK/slurm.log"
-    compare_tables "$WORK/local" "$WORK/slurm" slurm
+    compare_tables "$LOCAL_DIR" "$WORK/slurm" slurm
 fi
 
 # 4. Fault run: scancel one running train job, rerun ------------------------------
@@ -228,7 +260,7 @@ if [[ -d "$WORK/fault/.snakemake/incomplete" ]] \
     && [[ -n "$(find "$WORK/fault/.snakemake/incomplete" -type f -print -quit)" ]]; then
     die "incomplete markers left in $WORK/fault/.snakemake/incomplete"
 fi
-compare_tables "$WORK/local" "$WORK/fault" fault
+compare_tables "$LOCAL_DIR" "$WORK/fault" fault
 
 log "timings: cluster up ${T_UP} s, local ${T_LOCAL} s, slurm ${T_SLURM} s," \
     "fault+rerun ${T_FAULT} s, total $((SECONDS - T0)) s"
