@@ -203,3 +203,11 @@ def test_evaluate_group_across_seeds_equals_one_job_each(study, tmp_path, varian
             pd.read_parquet(tmp_path / "group" / f"{s}-{n}" / "positions.parquet"),
             pd.read_parquet(tmp_path / "single" / f"{s}-{n}" / "positions.parquet"),
         )
+
+
+def test_evaluate_job_writes_dag_file_names(study, tmp_path):
+    from swarmscale.evaluate import evaluate_job
+
+    evaluate_job(study, "go_to_position", "greedy", 0, 3, None, tmp_path / "job")
+    names = sorted(p.name for p in (tmp_path / "job").iterdir())
+    assert names == ["episodes.parquet", "positions.parquet", "trajectories.mcap"]

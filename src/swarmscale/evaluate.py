@@ -431,3 +431,24 @@ def evaluate(
         policy_path, threads,
     )
     return out[n]
+
+
+def evaluate_job(
+    study: StudyConfig,
+    task: str,
+    variant: str,
+    seed: int,
+    n_agents: int,
+    policy_path: str | Path | None,
+    out_dir: str | Path,
+    threads: int | None = 1,
+) -> pd.DataFrame:
+    """:func:`evaluate` with the DAG's file names in ``out_dir`` (``swarmscale evaluate``).
+
+    Writes ``out_dir/episodes.parquet``, ``positions.parquet`` and ``trajectories.mcap``.
+    """
+    out = Path(out_dir)
+    return evaluate(
+        study, task, variant, seed, n_agents, policy_path, out / "episodes.parquet",
+        out / "positions.parquet", out / "trajectories.mcap", threads,
+    )
