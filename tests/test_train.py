@@ -213,3 +213,19 @@ def test_flat_adam_equals_torch_adam_bitwise():
         ours.step()
         ref.step()
     assert torch.equal(a, b)
+
+
+@pytest.mark.parametrize("task", ["go_to_position", "obstacle_avoidance"])
+def test_force_env_is_bit_identical_to_swarm_env(task):
+    from swarmscale.env import SwarmEnv
+    from swarmscale.train import ForceSwarmEnv
+
+    cfg = tiny_run(task=task).task
+    a, b = SwarmEnv(cfg, 6, 3), ForceSwarmEnv(cfg, 6, 3)
+    assert torch.equal(a.reset([1, 2, 3]), b.reset([1, 2, 3]))
+    gen = torch.Generator().manual_seed(0)
+    for _ in range(30):
+        act = torch.randint(0, 9, (3, 6), generator=gen)
+        (oa, ra), (ob, rb) = a.step(act), b.step(act)
+        assert torch.equal(oa, ob) and torch.equal(ra, rb)
+    assert torch.equal(a.positions(), b.positions())
