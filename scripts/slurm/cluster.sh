@@ -58,20 +58,22 @@ require_root() {
     [[ "$(id -u)" -eq 0 ]] || die "must run as root (it installs packages and starts daemons)"
 }
 
-# pid_alive PIDFILE: true when PIDFILE names a running process.
+# pid_alive PIDFILE: true when PIDFILE names a running munged, slurmctld or
+# slurmd (a pid reused by another program does not count).
 pid_alive() {
-    local pid
+    local pid comm
     [[ -s "$1" ]] || return 1
     pid="$(<"$1")"
     [[ "$pid" =~ ^[0-9]+$ ]] || return 1
-    kill -0 "$pid" 2>/dev/null
+    comm="$(cat "/proc/$pid/comm" 2>/dev/null)" || return 1
+    [[ "$comm" == munged || "$comm" == slurmctld || "$comm" == slurmd ]]
 }
 
 install_packages() {
     local missing=()
-    command -v slurmctld >/dev/null 2>&1 || missing+=(slurm-wlm)
-    command -v sbatch >/dev/null 2>&1 || missing+=(slurm-client)
-    command -v munged >/dev/null 2>&1 || missing+=(munge)
+    [[ -x /usr/sbin/slurmctld && -x /usr/sbin/slurmd ]] || missing+=(slurm-wlm)
+    [[ -x /usr/bin/sbatch && -x /usr/bin/squeue ]] || missing+=(slurm-client)
+    [[ -x /usr/sbin/munged && -x /usr/bin/munge ]] || missing+=(munge)
     if ((${#missing[@]})); then
         log "installing ${missing[*]} (apt-get)"
         apt-get update -qq
