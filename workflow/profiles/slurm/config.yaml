@@ -103,9 +103,10 @@ set-resources:
   figure_fig7_trajectories: *report_job
   figure_fig_zero_shot: *report_job
   report_text: *report_job
-  manifest:
+  manifest: &small_job
     runtime: 10
     mem_mb: 1000
+  resolved_config: *small_job
   archive:
     runtime: 30
     mem_mb: 2000
