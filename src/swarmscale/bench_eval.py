@@ -59,8 +59,9 @@ def fixed_overhead(repeats: int = 2) -> dict[str, float]:
     """
     cmds = {
         "python": "pass",
-        "imports": "import swarmscale.evaluate",
-        "snakemake": "import snakemake.script, snakemake.io; import swarmscale.evaluate",
+        "imports": "import swarmscale.evaluate, swarmscale.checkpoint, swarmscale.execute",
+        "snakemake": "import snakemake.script, snakemake.io; import swarmscale.evaluate, "
+                     "swarmscale.checkpoint, swarmscale.execute",
     }
     out = {}
     for name, code in cmds.items():
