@@ -257,8 +257,8 @@ def _check_sizes(sizes: list[int]) -> None:
 
 
 def _write_outputs(
-    run: RunConfig, ev: EvalConfig, n_agents: int, seeds: list[int], positions: Tensor,
-    episodes: pd.DataFrame, extra: dict[str, Any], outs: list[Path],
+    run: RunConfig, task: TaskConfig, ev: EvalConfig, n_agents: int, seeds: list[int],
+    positions: Tensor, episodes: pd.DataFrame, extra: dict[str, Any], outs: list[Path],
 ) -> None:
     """Stage the three outputs of one size under temporary names, then rename all three."""
     record = min(ev.record_episodes, ev.episodes)
@@ -272,11 +272,11 @@ def _write_outputs(
         write_table(episodes, staged[0], EVAL_SCHEMA, meta)
         write_table(pos_df, staged[1], POSITIONS_SCHEMA, meta)
         write_trajectories(
-            staged[2], positions.numpy(), dt=run.task.dt, agent_radius=run.task.agent_radius,
-            goal=run.task.goal, goal_radius=ev.goal_radius,
-            obstacle_center=run.task.obstacle_center, obstacle_radius=run.task.obstacle_radius,
+            staged[2], positions.numpy(), dt=task.dt, agent_radius=task.agent_radius,
+            goal=task.goal, goal_radius=ev.goal_radius,
+            obstacle_center=task.obstacle_center, obstacle_radius=task.obstacle_radius,
             metadata={
-                "task": run.task.name, "variant": run.variant, "seed": int(run.seed),
+                "task": task.name, "variant": run.variant, "seed": int(run.seed),
                 "n_agents": n_agents, "episodes": ev.episodes, "episode_seeds": seeds,
                 "config": run.to_dict(), "config_hash": run.hash,
                 "evaluate": dataclasses.asdict(ev),
@@ -335,6 +335,9 @@ def evaluate_group(
         s: resolve_policy(study, task, variant, s, policy_paths[s])
         for s in sorted({s for s, _ in keys})
     }
+    # the study's task defines the evaluation (a checkpoint trained under another task
+    # config is flagged by resolve_policy's config_hash warning)
+    task_cfg = study.task_configs[task]
     if threads is not None:
         torch.set_num_threads(int(threads))
     results = {}
@@ -350,13 +353,14 @@ def evaluate_group(
              else resolved[s][0], resolved[s][1].model.k)
             for s in block
         ]
-        positions, rewards = rollout_blocks(policies, study.task_configs[task], n, seeds[n])
+        positions, rewards = rollout_blocks(policies, task_cfg, n, seeds[n])
         for j, s in enumerate(block):
             _, run, extra = resolved[s]
             pos, rew = positions[:, j * e:(j + 1) * e], rewards[:, j * e:(j + 1) * e]
-            metrics = episode_metrics(pos, rew, run.task, ev)
+            metrics = episode_metrics(pos, rew, task_cfg, ev)
             episodes = episodes_frame(run, n, seeds[n], metrics)
-            _write_outputs(run, ev, n, seeds[n], pos.contiguous(), episodes, extra, outs[(s, n)])
+            _write_outputs(run, task_cfg, ev, n, seeds[n], pos.contiguous(), episodes, extra,
+                           outs[(s, n)])
             results[(s, n)] = episodes
     return results
 
