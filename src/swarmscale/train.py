@@ -297,10 +297,10 @@ class Trainer:
     # ------------------------------------------------------------------ learning
     def _gradient_step(
         self, batch_obs: Tensor, nbr: Tensor, actions: Tensor, y: Tensor,
-        index: tuple[Tensor, Tensor] | None = None,
+        index: tuple[Tensor, Tensor] | None = None, masks: list[Tensor] | None = None,
     ) -> Tensor:
         if self.fused is not None:  # hand-derived gradients, equal to autograd's (tested)
-            loss = self.fused(batch_obs, nbr, actions, y, index=index)
+            loss = self.fused(batch_obs, nbr, actions, y, masks=masks, index=index)
         else:
             q = self.q_fn(self.online, batch_obs, nbr)
             loss = td_loss(q, actions, y)
@@ -336,11 +336,14 @@ class Trainer:
                     )
                     y = td_target(part.rewards, next_q.view(*part.rewards.shape, -1),
                                   self.cfg.gamma)
-                index = self.fused.indices(part.nbr) if self.fused is not None else None
+                index = masks = None
+                if self.fused is not None:
+                    index = self.fused.indices(part.nbr)
+                    masks = self.fused.block_masks(seg, *part.obs.shape[1:3])
                 for s in range(seg):
                     losses.append(self._gradient_step(
                         part.obs[s], part.nbr[s], part.actions[s], y[s],
-                        None if index is None else index[s]))
+                        None if index is None else index[s], None if masks is None else masks[s]))
                 self.grad_steps += seg
                 if self.grad_steps % period == 0:
                     self._sync_target()
