@@ -258,6 +258,9 @@ class Trainer:
             GATTDStep(self.online)
             if self.cfg.backend == "dense" and GATTDStep.supports(self.online) else None
         )
+        if self.cfg.compile and self.fused is not None:
+            # the hand-derived step is pure tensor code: inductor fuses its ~60 small ops
+            self.fused._grads = torch.compile(self.fused._grads, dynamic=False)
         self.grad_steps = 0
         self.env_steps = 0
         self._envs: dict[tuple[int, int], SwarmEnv] = {}
