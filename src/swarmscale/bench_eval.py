@@ -35,6 +35,7 @@ from __future__ import annotations
 import argparse
 import logging
 import os
+import resource
 import subprocess
 import sys
 import tempfile
@@ -54,8 +55,9 @@ def fixed_overhead(repeats: int = 2) -> dict[str, float]:
     """Seconds of a fresh interpreter that imports what an evaluation job imports.
 
     Returns:
-        ``python`` (bare start), ``imports`` (start + swarmscale.evaluate) and
-        ``snakemake`` (start + snakemake + swarmscale.evaluate), minima over repeats.
+        ``python`` (bare start), ``imports`` (start + swarmscale.evaluate and the
+        checkpoint/execute modules) and ``snakemake`` (the same + snakemake), wall
+        seconds, and the same keys with ``_cpu`` (CPU seconds), minima over repeats.
     """
     cmds = {
         "python": "pass",
@@ -65,18 +67,22 @@ def fixed_overhead(repeats: int = 2) -> dict[str, float]:
     }
     out = {}
     for name, code in cmds.items():
-        times = []
+        times, cpus = [], []
         for _ in range(repeats):
+            r0 = resource.getrusage(resource.RUSAGE_CHILDREN)
             t0 = time.perf_counter()
             subprocess.run([sys.executable, "-c", code], check=True, capture_output=True)
             times.append(time.perf_counter() - t0)
+            r1 = resource.getrusage(resource.RUSAGE_CHILDREN)
+            cpus.append(r1.ru_utime + r1.ru_stime - r0.ru_utime - r0.ru_stime)
         out[name] = min(times)
+        out[f"{name}_cpu"] = min(cpus)
     return out
 
 
 def time_job(study: StudyConfig, task: str, variant: str, n: int, policy: Path | None,
              root: Path) -> dict[str, float]:
-    """Wall seconds of one in-process evaluation job, by part."""
+    """Wall seconds of one in-process evaluation job, by part, and its CPU seconds (``cpu``)."""
     from swarmscale import evaluate as ev
 
     parts: dict[str, float] = {}
@@ -95,11 +101,12 @@ def time_job(study: StudyConfig, task: str, variant: str, n: int, policy: Path |
     for name in orig:
         setattr(ev, name, timed(name))
     try:
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         out = root / f"{task}-{variant}-{n}"
         ev.evaluate(study, task, variant, study.seeds[0], n, policy, out / "episodes.parquet",
                     out / "positions.parquet", out / "trajectories.mcap", threads=1)
         parts["total"] = time.perf_counter() - t0
+        parts["cpu"] = time.process_time() - c0
     finally:
         for name, fn in orig.items():
             setattr(ev, name, fn)
@@ -109,7 +116,7 @@ def time_job(study: StudyConfig, task: str, variant: str, n: int, policy: Path |
 
 def time_group(study: StudyConfig, task: str, variant: str, n: int,
                ckpts: dict[int, Path | None], root: Path) -> float:
-    """Wall seconds of one (task, variant, N) over every seed in one VMAS batch."""
+    """CPU seconds of one (task, variant, N) over every seed in one VMAS batch."""
     from swarmscale.evaluate import evaluate_group
 
     outs = {}
@@ -117,13 +124,13 @@ def time_group(study: StudyConfig, task: str, variant: str, n: int,
         d = root / f"group-{task}-{variant}-{s}-{n}"
         d.mkdir(parents=True, exist_ok=True)
         outs[(s, n)] = (d / "episodes.parquet", d / "positions.parquet", d / "trajectories.mcap")
-    t0 = time.perf_counter()
+    c0 = time.process_time()
     evaluate_group(study, task, variant, outs, ckpts, threads=1)
-    return time.perf_counter() - t0
+    return time.process_time() - c0
 
 
 def batch_factor(study: StudyConfig, n: int) -> dict[str, float]:
-    """Rollout seconds of one batch of ``episodes`` vs one of ``len(seeds) * episodes``."""
+    """Rollout CPU seconds of one batch of ``episodes`` vs one of ``len(seeds) * episodes``."""
     from swarmscale.baselines import GreedyPolicy
     from swarmscale.evaluate import rollout
 
@@ -131,9 +138,9 @@ def batch_factor(study: StudyConfig, n: int) -> dict[str, float]:
     e, s = study.evaluate.episodes, len(study.seeds)
     out = {"n": n, "seeds": s}
     for key, b in (("small", e), ("big", e * s)):
-        t0 = time.perf_counter()
+        t0 = time.process_time()
         rollout(GreedyPolicy(task.agent_radius), task, n, list(range(b)), 5)
-        out[key] = time.perf_counter() - t0
+        out[key] = time.process_time() - t0
     return out
 
 
@@ -154,7 +161,7 @@ def project(label, jobs, fits, fixed, episodes_per_job, steps, rate, cores, effi
     per_group = compute + len(groups) * fixed
     print(f"\n{label}: {len(jobs)} evaluation jobs ({len(groups)} (task, variant, seed) "
           f"groups), {episodes} episodes, {env_steps} env steps, MCAP ~{mbytes / 1e3:.2f} GB")
-    print(f"  in-process compute {compute:.0f} s serial: {len(jobs) / compute:.2f} jobs/s, "
+    print(f"  in-process compute {compute:.0f} CPU s: {len(jobs) / compute:.2f} jobs/s, "
           f"{episodes / compute:.0f} episodes/s, {env_steps / compute:.0f} env steps/s per core")
     print(f"  projected on {cores} cores (efficiency {efficiency:.2f}):")
     print(f"    one job per (task, variant, seed, N): {per_job / rate / 60:5.1f} min "
@@ -174,7 +181,7 @@ def project(label, jobs, fits, fixed, episodes_per_job, steps, rate, cores, effi
         total = grouped + len(variants) * fixed
         print(f"    one job per (task, variant), all seeds of a size in one VMAS batch "
               f"(evaluate_group): {total / rate / 60:5.1f} min ({len(variants)} jobs; "
-              f"compute {grouped:.0f} s serial)")
+              f"compute {grouped:.0f} CPU s)")
 
 
 def _fit(ns: Sequence[int], ts: Sequence[float]):
@@ -226,7 +233,7 @@ def main(argv: Sequence[str] | None = None) -> int:
                 for n in sizes:
                     p = time_job(study, task, variant, n, ckpt if kind == "learned" else None,
                                  root)
-                    times.append(p["total"])
+                    times.append(p["cpu"])
                     mb.append(p["mcap_bytes"] / 1e6)
                     rows.append((task, kind, n, p))
                 fits[(task, kind)] = {"time": _fit(sizes, times), "mb": _fit(sizes, mb)}
@@ -238,7 +245,7 @@ def main(argv: Sequence[str] | None = None) -> int:
                     group_rows.append((task, kind, gt))
 
     for task, kind, gt in group_rows:
-        per = ", ".join(f"N={n}: {t:.2f} s" for n, t in zip(sizes, gt, strict=True))
+        per = ", ".join(f"N={n}: {t:.2f} CPU s" for n, t in zip(sizes, gt, strict=True))
         print(f"{task:<20}{kind:<9} all {len(study.seeds)} seeds in one batch "
               f"(evaluate_group): {per}")
     batch = batch_factor(study, sizes[len(sizes) // 2])
@@ -247,13 +254,16 @@ def main(argv: Sequence[str] | None = None) -> int:
     load = os.getloadavg()
     print(f"load average before/after: {load_before[0]:.1f} / {load[0]:.1f} on "
           f"{os.cpu_count()} CPUs (timings are inflated when it exceeds the cores in use)")
-    print(f"fixed per-job cost (fresh interpreter): python {overhead['python']:.2f} s, "
-          f"+ swarmscale.evaluate imports {overhead['imports']:.2f} s, "
-          f"+ snakemake {overhead['snakemake']:.2f} s")
-    print(f"{'task':<20}{'policy':<9}{'N':>4}{'total s':>9}{'rollout':>9}{'metrics':>9}"
-          f"{'parquet':>9}{'mcap':>8}{'MB':>7}")
+    print(f"fixed per-job cost (fresh interpreter, CPU s / wall s): python "
+          f"{overhead['python_cpu']:.2f} / {overhead['python']:.2f}, + swarmscale imports "
+          f"{overhead['imports_cpu']:.2f} / {overhead['imports']:.2f}, + snakemake "
+          f"{overhead['snakemake_cpu']:.2f} / {overhead['snakemake']:.2f}")
+    print("projections use CPU seconds (what an unloaded core delivers); the parts are wall")
+    print(f"{'task':<20}{'policy':<9}{'N':>4}{'cpu s':>7}{'wall s':>8}{'rollout':>9}"
+          f"{'metrics':>9}{'parquet':>9}{'mcap':>8}{'MB':>7}")
     for task, kind, n, p in rows:
-        print(f"{task:<20}{kind:<9}{n:>4}{p['total']:>9.2f}{p.get('rollout_blocks', 0):>9.2f}"
+        print(f"{task:<20}{kind:<9}{n:>4}{p['cpu']:>7.2f}{p['total']:>8.2f}"
+              f"{p.get('rollout_blocks', 0):>9.2f}"
               f"{p.get('episode_metrics', 0):>9.3f}{p.get('write_table', 0):>9.3f}"
               f"{p.get('write_trajectories', 0):>8.2f}{p['mcap_bytes'] / 1e6:>7.2f}")
 
@@ -263,7 +273,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     paper = [j for j in study.eval_jobs() if j[1] in study.variants or j[1] in BASELINES]
     for label, jobs in (("paper (main variants + baselines)", paper),
                         ("whole DAG (ablations included)", study.eval_jobs())):
-        project(label, jobs, fits, overhead["snakemake"], ev.episodes, steps,
+        project(label, jobs, fits, overhead["snakemake_cpu"], ev.episodes, steps,
                 args.cores * args.efficiency, args.cores, args.efficiency, len(study.seeds))
     return 0
 
