@@ -110,11 +110,23 @@ ablations:
     protocol: [dgql, authors_code]                     # paper settings vs the authors' code
   run: [neighbours, layers, aggregator, communication, scale, protocol]  # groups in the DAG
 
-bench:                     # Fig. 1 cost microbenchmarks (Section 4.3); filled in by the bench stage
-  n_agents: [10, 100, 1000, 10000, 100000]   # swarm sizes N of the cost sweep
-  hidden: [8, 16, 32, 64, 128, 256]          # embedding widths d
-  k: [1, 2, 4, 8, 16, 32]                    # neighbours k
-  layers: [1, 2, 3]                          # message-passing layers K
+bench:                     # Fig. 1 cost microbenchmarks (Section 4.3); base d, k, K come from model:
+  n_agents: [10, 100, 1000, 10000, 100000]   # swarm sizes N of the N sweep
+  hidden: [8, 16, 32, 64, 128, 256]          # embedding widths d of the d sweep
+  k: [1, 2, 4, 8, 16, 32]                    # neighbours k of the k sweep
+  layers: [1, 2, 3]                          # message-passing layers K of the K sweep
+  base_n_agents: 1000      # N of the d, k and K sweeps
+  tie_head_width: true     # the MLP head width follows d in the d sweep
+  decentralised_n: [10, 100, 1000, 10000]    # N at which the end-to-end decentralised step is timed
+  max_agents_timed: 256    # agents the single-agent (ego) timing cycles over
+  batch_agents: 4096       # agents per vectorised ego-step call (overhead-free check)
+  min_run_time: 0.05       # seconds per case and round (torch.utils.benchmark)
+  max_run_time: 10.0       # time budget in seconds for one slow case
+  min_repeats: 3           # calls measured at least for slow cases
+  rounds: 5                # interleaved measurement rounds over the whole grid
+  warmup: 2                # warm-up calls per case
+  devices: [cpu, cuda]     # devices measured; cuda only when torch sees one
+  seed: 0                  # seed of the benchmark graphs and inputs
 
 report:                    # statistics and figures
   seed: 20251101           # bootstrap seed: the report is bit-identical on rerun

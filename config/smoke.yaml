@@ -25,11 +25,19 @@ ablations:
     smoke_k: [dgql, k3]    # k = 5 (paper) vs k = 3
   run: [smoke_k]           # only that group runs
 
-bench:                     # a tiny cost grid
-  n_agents: [10, 100]
-  hidden: [8, 32]
-  k: [1, 5]
+bench:                     # a tiny cost grid (seconds)
+  n_agents: [10, 20, 40]
+  hidden: [8, 16]
+  k: [1, 2]
   layers: [1, 2]
+  base_n_agents: 20
+  decentralised_n: [10, 20, 40]
+  max_agents_timed: 8
+  batch_agents: 64
+  min_run_time: 0.005
+  min_repeats: 2
+  rounds: 2
+  warmup: 1
 
 report:
   n_boot: 200              # fewer bootstrap resamples

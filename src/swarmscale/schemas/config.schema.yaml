@@ -442,8 +442,73 @@ properties:
     - run
   bench:
     type: object
-    description: cost benchmark grid (issue 5)
-    properties: {}
+    additionalProperties: false
+    description: Fig. 1 cost microbenchmarks (swarmscale.bench.BenchConfig)
+    properties:
+      n_agents:
+        type: array
+        items:
+          type: integer
+          minimum: 2
+        minItems: 1
+        uniqueItems: true
+      hidden:
+        type: array
+        items:
+          type: integer
+          minimum: 1
+        minItems: 1
+        uniqueItems: true
+      k:
+        type: array
+        items:
+          type: integer
+          minimum: 1
+        minItems: 1
+        uniqueItems: true
+      layers:
+        type: array
+        items:
+          type: integer
+          minimum: 1
+        minItems: 1
+        uniqueItems: true
+      base_n_agents:
+        type: integer
+        minimum: 2
+      tie_head_width:
+        type: boolean
+      decentralised_n:
+        type: array
+        items:
+          type: integer
+          minimum: 2
+        minItems: 1
+        uniqueItems: true
+      max_agents_timed: &id005
+        type: integer
+        minimum: 1
+      batch_agents: *id005
+      min_run_time: &id006
+        type: number
+        exclusiveMinimum: 0
+      max_run_time: *id006
+      min_repeats: *id005
+      rounds: *id005
+      warmup:
+        type: integer
+        minimum: 0
+      devices:
+        type: array
+        items:
+          enum:
+          - cpu
+          - cuda
+        minItems: 1
+        uniqueItems: true
+      seed:
+        type: integer
+        minimum: 0
   report:
     type: object
     additionalProperties: false
@@ -460,14 +525,14 @@ properties:
       n_boot:
         type: integer
         minimum: 1
-      kde_sizes: &id005
+      kde_sizes: &id007
         type: array
         items:
           type: integer
           minimum: 2
         minItems: 1
         uniqueItems: true
-      trajectory_sizes: *id005
+      trajectory_sizes: *id007
       claims:
         type: string
         minLength: 1
