@@ -229,3 +229,34 @@ def test_force_env_is_bit_identical_to_swarm_env(task):
         (oa, ra), (ob, rb) = a.step(act), b.step(act)
         assert torch.equal(oa, ob) and torch.equal(ra, rb)
     assert torch.equal(a.positions(), b.positions())
+
+
+@pytest.mark.slow
+def test_go_to_position_learns(tmp_path):
+    """~200 episodes (faster epsilon decay, else paper settings): greedy beats random."""
+    from swarmscale.config import load_config, validate_config
+    from swarmscale.env import SwarmEnv
+    from swarmscale.execute import DecentralisedPolicy
+    from swarmscale.tasks import goal_distance
+
+    study = validate_config(load_config(["config/config.yaml"]))
+    run = study.run("go_to_position", "dgql", 0)
+    run = dataclasses.replace(run, train=dataclasses.replace(
+        run.train, episodes=200, eps_decay=0.01))
+    out = train(run, tmp_path / "policy.pt", tmp_path / "curve.parquet", progress=False)
+    assert out["wall_seconds"] < 300
+    model, _, _ = load_policy(tmp_path / "policy.pt", task="go_to_position")
+    policy = DecentralisedPolicy(model)
+    seeds = [2_000_000 + e for e in range(16)]  # start states no run has seen
+    goal = torch.tensor(run.task.goal)
+    final = {}
+    for name in ("greedy", "random"):
+        env = SwarmEnv(run.task, 10, len(seeds))
+        obs = env.reset(seeds)
+        gen = torch.Generator().manual_seed(0)
+        for _ in range(run.task.max_steps):
+            act = (policy.act(obs, run.model.k) if name == "greedy"
+                   else torch.randint(0, 9, obs.shape[:2], generator=gen))
+            obs, _ = env.step(act)
+        final[name] = goal_distance(obs[..., :2], goal).mean().item()
+    assert final["greedy"] < 0.5 * final["random"], final
