@@ -10,7 +10,6 @@ usual versions and commit (:func:`swarmscale.io.provenance`).
 
 from __future__ import annotations
 
-import hashlib
 import json
 import logging
 from collections.abc import Sequence
@@ -21,18 +20,9 @@ import pyarrow.compute as pc
 import pyarrow.parquet as pq
 
 from swarmscale.columns import SCHEMAS, SchemaError, to_table, write_table
-from swarmscale.io import provenance
+from swarmscale.io import provenance, sha256_file
 
 log = logging.getLogger(__name__)
-
-
-def file_sha256(path: str | Path) -> str:
-    """Hex sha256 of a file's bytes."""
-    h = hashlib.sha256()
-    with Path(path).open("rb") as fh:
-        for block in iter(lambda: fh.read(1 << 20), b""):
-            h.update(block)
-    return h.hexdigest()
 
 
 def aggregate(
@@ -76,7 +66,7 @@ def aggregate(
             table = table.filter(mask)
         meta = {k.decode(): v.decode() for k, v in (pq.read_schema(p).metadata or {}).items()}
         inputs.append({
-            "path": str(p), "sha256": file_sha256(p), "rows": table.num_rows,
+            "path": str(p), "sha256": sha256_file(p), "rows": table.num_rows,
             "config_hash": meta.get("swarmscale.config_hash"),
         })
         tables.append(table)

@@ -31,7 +31,6 @@ complete: an error leaves existing outputs untouched and creates none.
 from __future__ import annotations
 
 import dataclasses
-import hashlib
 import logging
 import os
 from collections.abc import Mapping, Sequence
@@ -47,7 +46,7 @@ from swarmscale.baselines import Policy, make_baseline
 from swarmscale.columns import EVAL_SCHEMA, POSITIONS_SCHEMA, write_table
 from swarmscale.config import BASELINES, ConfigError, EvalConfig, RunConfig, StudyConfig, TaskConfig
 from swarmscale.env import SwarmEnv
-from swarmscale.io import provenance
+from swarmscale.io import provenance, sha256_file
 from swarmscale.metrics import episode_metrics
 from swarmscale.trajectories import write_trajectories
 
@@ -139,14 +138,6 @@ def rollout_blocks(
     return torch.stack(positions), torch.stack(rewards)
 
 
-def _sha256(path: Path) -> str:
-    h = hashlib.sha256()
-    with path.open("rb") as fh:
-        for block in iter(lambda: fh.read(1 << 20), b""):
-            h.update(block)
-    return h.hexdigest()
-
-
 def resolve_policy(
     study: StudyConfig, task: str, variant: str, seed: int, policy_path: str | Path | None
 ) -> tuple[Policy, RunConfig, dict[str, Any]]:
@@ -185,7 +176,7 @@ def resolve_policy(
             "the rows describe the checkpoint's config", path, meta.get("config_hash"), expected,
         )
     extra = {
-        "policy": str(path), "policy_sha256": _sha256(path),
+        "policy": str(path), "policy_sha256": sha256_file(path),
         "policy_config_hash": meta.get("config_hash"),
         "best_episode": meta.get("best_episode"), "val_return": meta.get("val_return"),
     }

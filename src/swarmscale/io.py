@@ -9,11 +9,12 @@ so a killed job never leaves a table that looks finished.
 
 from __future__ import annotations
 
+import hashlib
 import json
 import os
 import platform
 import subprocess
-from collections.abc import Mapping
+from collections.abc import Iterable, Mapping
 from functools import lru_cache
 from importlib import metadata
 from pathlib import Path
@@ -23,19 +24,31 @@ import pandas as pd
 import pyarrow as pa
 import pyarrow.parquet as pq
 
-PACKAGES = ("swarmscale", "torch", "torch_geometric", "vmas", "numpy", "pandas", "pyarrow")
+PACKAGES = (
+    "swarmscale", "torch", "torch-geometric", "vmas", "numpy", "pandas", "pyarrow", "scipy",
+    "statsmodels", "matplotlib", "seaborn", "mcap", "snakemake",
+)
 """Packages whose versions every artefact records."""
 
 
-def package_versions() -> dict[str, str]:
-    """Installed versions of :data:`PACKAGES` (``"missing"`` when absent)."""
+def package_versions(packages: Iterable[str] = PACKAGES) -> dict[str, str]:
+    """Installed versions of ``packages`` (``"not installed"`` when absent)."""
     out = {}
-    for name in PACKAGES:
+    for name in packages:
         try:
-            out[name] = metadata.version(name.replace("_", "-"))
+            out[name] = metadata.version(name)
         except metadata.PackageNotFoundError:
-            out[name] = "missing"
+            out[name] = "not installed"
     return out
+
+
+def sha256_file(path: str | Path, chunk: int = 1 << 20) -> str:
+    """Hex sha256 of a file's bytes."""
+    h = hashlib.sha256()
+    with open(path, "rb") as fh:
+        while block := fh.read(chunk):
+            h.update(block)
+    return h.hexdigest()
 
 
 @lru_cache(maxsize=1)

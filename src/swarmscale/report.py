@@ -19,21 +19,21 @@ from __future__ import annotations
 
 import csv
 import gzip
-import hashlib
 import io
 import json
 import logging
 import os
 import platform
-import subprocess
 import tarfile
 from collections.abc import Iterable, Mapping
-from importlib import metadata as importlib_metadata
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pandas as pd
+
+from swarmscale.config import config_hash
+from swarmscale.io import PACKAGES, git_commit, package_versions, sha256_file
 
 logger = logging.getLogger(__name__)
 
@@ -59,8 +59,7 @@ __all__ = [
 ]
 
 MANIFEST_COLUMNS = ("path", "bytes", "sha256", "rule", "config_hash")
-REPORT_PACKAGES = ("swarmscale", "numpy", "pandas", "pyarrow", "scipy", "statsmodels",
-                   "matplotlib", "seaborn", "snakemake", "torch", "torch-geometric", "vmas")
+REPORT_PACKAGES = PACKAGES
 ARCHIVE_MTIME = 315532800  # 1980-01-01T00:00:00Z, the ZIP/reproducible-builds epoch
 ARCHIVE_ROOT = "swarmscale-artefacts"
 PAPER_DOI = "10.3390/ai6110282"
@@ -84,25 +83,6 @@ FIGURE_CLAIMS: dict[str, tuple[str, ...]] = {
 
 
 # --------------------------------------------------------------------------- small helpers
-
-
-def sha256_file(path: str | Path, chunk: int = 1 << 20) -> str:
-    """Return the hex sha256 of a file's bytes."""
-    h = hashlib.sha256()
-    with open(path, "rb") as fh:
-        while block := fh.read(chunk):
-            h.update(block)
-    return h.hexdigest()
-
-
-def config_hash(config: Mapping[str, Any]) -> str:
-    """Return the short sha256 (16 hex digits) of the canonical JSON of ``config``.
-
-    Same definition as :func:`swarmscale.config.config_hash`, used for the
-    tables' Parquet metadata, so the manifest's hash matches theirs.
-    """
-    blob = json.dumps(config, sort_keys=True, separators=(",", ":"), default=list)
-    return hashlib.sha256(blob.encode()).hexdigest()[:16]
 
 
 def _fmt(x: Any, digits: int = 3) -> str:
@@ -339,27 +319,6 @@ def write_captions(tables: Mapping[str, pd.DataFrame | None], claims: pd.DataFra
 
 
 # --------------------------------------------------------------------------- provenance
-
-
-def package_versions(packages: Iterable[str] = REPORT_PACKAGES) -> dict[str, str]:
-    """Return installed versions (``importlib.metadata``), ``"not installed"`` when absent."""
-    out = {}
-    for name in packages:
-        try:
-            out[name] = importlib_metadata.version(name)
-        except importlib_metadata.PackageNotFoundError:
-            out[name] = "not installed"
-    return out
-
-
-def git_commit(cwd: str | Path | None = None) -> str:
-    """Return ``git rev-parse HEAD`` of ``cwd`` (default: this package's checkout) or "unknown"."""
-    try:
-        res = subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True,
-                             timeout=5, cwd=cwd or Path(__file__).resolve().parent, check=False)
-    except (OSError, subprocess.SubprocessError):
-        return "unknown"
-    return res.stdout.strip() if res.returncode == 0 and res.stdout.strip() else "unknown"
 
 
 def provenance_rst(config: Mapping[str, Any], table_hashes: Mapping[str, str] | None = None,
