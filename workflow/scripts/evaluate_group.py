@@ -20,7 +20,7 @@ logging.basicConfig(
 w, out = snakemake.wildcards, snakemake.output
 jobs = [tuple(map(int, j)) for j in snakemake.params.jobs]
 outputs = dict(zip(jobs, zip(out.episodes, out.positions, out.mcap, strict=True), strict=True))
-seeds = sorted({s for s, _ in jobs})
+seeds = list(dict.fromkeys(s for s, _ in jobs))  # the order of the policy inputs
 policies = dict(zip(seeds, snakemake.input, strict=True)) if len(snakemake.input) else {
     s: None for s in seeds}
 try:
