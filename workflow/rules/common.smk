@@ -55,3 +55,38 @@ def policy_input(wildcards):
     if is_baseline(wildcards.variant):
         return []
     return f"{train_dir(wildcards.task, wildcards.variant, wildcards.seed)}/policy.pt"
+
+
+def eval_group_jobs(seeds):
+    """The (seed, N) pairs one grouped evaluation job covers, in output order."""
+    return [(s, n) for s in seeds for n in STUDY.evaluate.n_agents]
+
+
+def eval_group_outputs(name, seeds):
+    """The file `name` of every (seed, N) of a (task, variant) evaluation job."""
+    return [
+        f"{RESULTS}/eval/task={{task}}/variant={{variant}}/seed={s}/n={n}/{name}"
+        for s, n in eval_group_jobs(seeds)
+    ]
+
+
+def eval_group_policies(wildcards, seeds):
+    """The checkpoints of a (task, variant) evaluation job, in seed order; none for baselines."""
+    if is_baseline(wildcards.variant):
+        return []
+    return [f"{train_dir(wildcards.task, wildcards.variant, s)}/policy.pt" for s in seeds]
+
+
+def main_policies(wildcards):
+    """Checkpoints of a main variant's evaluation job (study.seeds)."""
+    return eval_group_policies(wildcards, STUDY.seeds)
+
+
+def ablation_policies(wildcards):
+    """Checkpoints of an ablation variant's evaluation job (ablations.seeds)."""
+    return eval_group_policies(wildcards, STUDY.ablation_seeds)
+
+
+def variant_pattern(names):
+    """A wildcard constraint matching exactly these variant names (nothing if empty)."""
+    return "|".join(names) if names else "(?!)"

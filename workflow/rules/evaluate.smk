@@ -1,5 +1,5 @@
-# Zero-shot evaluation (paper Section 5.2, issue 4): every (task, variant, seed)
-# job runs, at every N, evaluate.episodes greedy, decentralised episodes in one VMAS batch
+# Zero-shot evaluation (paper Section 5.2, issue 4): every (task, variant) job
+# runs, for every seed and N, evaluate.episodes greedy, decentralised episodes
 # and writes episodes.parquet (metrics per episode), positions.parquet (the
 # first evaluate.record_episodes episodes) and trajectories.mcap (Foxglove).
 # Baselines (random, greedy) have no checkpoint input. The aggregate rules
@@ -16,36 +16,46 @@ def positions_targets():
     ]
 
 
-def size_outputs(name):
-    """One file per evaluated swarm size N of an evaluation job (wildcards kept)."""
-    return [
-        f"{RESULTS}/eval/task={{task}}/variant={{variant}}/seed={{seed}}/n={n}/{name}"
-        for n in STUDY.evaluate.n_agents
-    ]
-
-
-# One job per (task, variant, seed) evaluates every N of evaluate.n_agents and
-# writes the per-N files: a one-size job would pay ~5 s of process start and
-# imports for ~1 s of simulation (see `swarmscale bench eval`), 2142 times over.
-rule evaluate:
+# One job per (task, variant) evaluates every seed at every N of
+# evaluate.n_agents and writes the per-(seed, N) files: all seeds of a size run
+# in one VMAS batch (5.8x faster than one batch per seed), and the ~5 s of
+# process start and imports per job is paid 2 x (variants) times instead of
+# 2142 times (`swarmscale bench eval` prints the figures). Main variants and
+# baselines use study.seeds, ablation variants ablations.seeds.
+rule evaluate_main:
     input:
-        policy=policy_input,
+        main_policies,
     output:
-        episodes=size_outputs("episodes.parquet"),
-        positions=size_outputs("positions.parquet"),
-        mcap=size_outputs("trajectories.mcap"),
+        episodes=eval_group_outputs("episodes.parquet", STUDY.seeds),
+        positions=eval_group_outputs("positions.parquet", STUDY.seeds),
+        mcap=eval_group_outputs("trajectories.mcap", STUDY.seeds),
+    wildcard_constraints:
+        variant=variant_pattern([*STUDY.variants, *STUDY.baselines]),
     log:
-        f"{RESULTS}/logs/evaluate/task={{task}}/variant={{variant}}/seed={{seed}}.log",
+        f"{RESULTS}/logs/evaluate/task={{task}}/variant={{variant}}.log",
     benchmark:
-        f"{RESULTS}/benchmarks/evaluate/task={{task}}/variant={{variant}}/seed={{seed}}.tsv"
+        f"{RESULTS}/benchmarks/evaluate/task={{task}}/variant={{variant}}.tsv"
     params:
-        sizes=list(STUDY.evaluate.n_agents),
+        jobs=eval_group_jobs(STUDY.seeds),
     threads: 1
     resources:
-        mem_mb=1000,
-        runtime=30,
+        mem_mb=2000,
+        runtime=60,
     script:
-        "../scripts/evaluate.py"
+        "../scripts/evaluate_group.py"
+
+
+use rule evaluate_main as evaluate_ablation with:
+    input:
+        ablation_policies,
+    output:
+        episodes=eval_group_outputs("episodes.parquet", STUDY.ablation_seeds),
+        positions=eval_group_outputs("positions.parquet", STUDY.ablation_seeds),
+        mcap=eval_group_outputs("trajectories.mcap", STUDY.ablation_seeds),
+    wildcard_constraints:
+        variant=variant_pattern(STUDY.ablation_variants),
+    params:
+        jobs=eval_group_jobs(STUDY.ablation_seeds),
 
 
 rule aggregate_eval:

@@ -1,7 +1,7 @@
-"""Snakemake adapter for a grouped evaluate rule: one (task, variant), all its (seed, N).
+"""Snakemake adapter of rules evaluate_main/evaluate_ablation: one (task, variant), all (seed, N).
 
-Not wired into the DAG yet (issue 4 report; swarmscale.evaluate.evaluate_group): params.jobs
-lists the (seed, N) pairs in the order of the episodes/positions/mcap output lists.
+params.jobs lists the (seed, N) pairs in the order of the episodes/positions/mcap output
+lists; the policy inputs come in seed order (none for baselines).
 """
 
 import os
