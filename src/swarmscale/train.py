@@ -253,6 +253,7 @@ class Trainer:
         self.optimizer = FlatAdam(self.flat, lr=self.cfg.lr)
         total = self.cfg.episodes * run.task.max_steps
         self.replay = ReplayBuffer(self.cfg.buffer_capacity, self.mcfg.n_obs, reserve=total)
+        self._online_modules = list(self.online.modules())
         self.q_fn = dense_q if self.cfg.backend == "dense" else _pyg_q
         self.fused = (
             GATTDStep(self.online)
@@ -294,6 +295,11 @@ class Trainer:
         random = torch.randint(self.mcfg.n_actions, (b, n), generator=self.explore_gen)
         return torch.where(explore.expand(b, n), random, greedy)
 
+    def _online_mode(self, training: bool) -> None:
+        """``online.train(training)`` without the recursive call (it runs every env step)."""
+        for module in self._online_modules:
+            module.training = training
+
     def _sync_target(self) -> None:
         self.target.load_state_dict(self.online.state_dict())
 
@@ -323,7 +329,7 @@ class Trainer:
         if count <= 0 or len(self.replay) < self.cfg.learning_starts:
             return []
         losses: list[Tensor] = []
-        self.online.train()
+        self._online_mode(True)
         period = self.cfg.target_update
         for batch in self.replay.sample_many(count, self.cfg.batch_size, self.replay_gen):
             c = batch.obs.shape[0]
@@ -388,7 +394,7 @@ class Trainer:
         val_ret = torch.zeros(nv)
         losses: list[Tensor] = []
         where = f"episodes {episodes[0]}..{episodes[-1]}"
-        self.online.eval()
+        self._online_mode(False)
         for t in range(self.run.task.max_steps):
             greedy = self._greedy(self.online, obs[:nb], nbr[:nb], f"{where}, step {t}")
             actions = self._explore(greedy, eps)
@@ -416,7 +422,7 @@ class Trainer:
                         f" ({where}, env step {t})"
                     )
                 losses.append(chunk)
-                self.online.eval()
+                self._online_mode(False)
             obs, nbr = next_obs, next_nbr
         val = None
         if nv:
