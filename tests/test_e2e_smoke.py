@@ -136,3 +136,9 @@ def test_manifest_lists_report_inputs(smoke_run):
     for name in ("train", "eval", "positions", "bench"):
         assert f"results/tables/{name}.parquet" in listed
     assert manifest["sha256"].str.fullmatch(r"[0-9a-f]{64}").all()
+
+
+def test_snakemake_lint_is_quiet_but_for_conda(dry_copy):
+    proc = snakemake(dry_copy, "--lint", check=False)
+    lints = {ln.strip() for ln in proc.stdout.splitlines() if ln.strip().startswith("* ")}
+    assert lints <= {"* Specify a conda environment or container for each rule.:"}, lints

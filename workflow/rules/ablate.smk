@@ -3,28 +3,6 @@
 # rules handle any variant generically, so a group just names variants to compare.
 # Logic: swarmscale.ablation (statistics), swarmscale.figures.fig_ablation.
 
-ABLATION_DIR = f"{RESULTS}/stats/ablation"
-
-
-def ablation_targets():
-    """Outputs of every enabled ablation group (empty when ablations.run is empty)."""
-    out = []
-    for group in STUDY.ablation_groups:
-        out += [
-            f"{ABLATION_DIR}/group={group}/comparisons.parquet",
-            f"{ABLATION_DIR}/group={group}/degradation.parquet",
-            f"{ABLATION_DIR}/group={group}/summary.html",
-            f"{RESULTS}/figures/ablation_{group}.pdf",
-            f"{RESULTS}/figures/ablation_{group}.png",
-        ]
-    return out
-
-
-def group_variants(wildcards):
-    """The variants an ablation group compares."""
-    return list(STUDY.ablation_groups[wildcards.group])
-
-
 rule ablation_group:
     input:
         eval=f"{RESULTS}/tables/eval.parquet",

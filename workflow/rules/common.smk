@@ -90,3 +90,89 @@ def ablation_policies(wildcards):
 def variant_pattern(names):
     """A wildcard constraint matching exactly these variant names (nothing if empty)."""
     return "|".join(names) if names else "(?!)"
+
+
+# --- evaluate.smk
+
+def positions_targets():
+    """positions.parquet of every evaluation job of the main variants (the paper: dgql)."""
+    return [
+        f"{eval_dir(t, v, s, n)}/positions.parquet"
+        for t, v, s, n in STUDY.eval_jobs()
+        if v in STUDY.variants
+    ]
+
+
+# --- ablate.smk
+
+ABLATION_DIR = f"{RESULTS}/stats/ablation"
+
+
+def ablation_targets():
+    """Outputs of every enabled ablation group (empty when ablations.run is empty)."""
+    out = []
+    for group in STUDY.ablation_groups:
+        out += [
+            f"{ABLATION_DIR}/group={group}/comparisons.parquet",
+            f"{ABLATION_DIR}/group={group}/degradation.parquet",
+            f"{ABLATION_DIR}/group={group}/summary.html",
+            f"{RESULTS}/figures/ablation_{group}.pdf",
+            f"{RESULTS}/figures/ablation_{group}.png",
+        ]
+    return out
+
+
+def group_variants(wildcards):
+    """The variants an ablation group compares."""
+    return list(STUDY.ablation_groups[wildcards.group])
+
+
+# --- report.smk
+
+TABLES = {name: f"{RESULTS}/tables/{name}.parquet" for name in ("train", "eval", "positions", "bench")}
+FIGURE_NAMES = ("fig1_cost", "fig4_training", "fig5_scaling", "fig6_kde", "fig7_trajectories",
+                "fig_zero_shot")
+# Rules that write the tables (listed in MANIFEST.tsv as their producers).
+TABLE_RULES = {"train": "aggregate_train", "eval": "aggregate_eval",
+               "positions": "aggregate_positions", "bench": "aggregate_bench"}
+REPORT_TEXT = {
+    "claims_rst": f"{RESULTS}/report/claims.rst",
+    "claims_md": f"{RESULTS}/stats/claims.md",
+    "provenance": f"{RESULTS}/report/provenance.rst",
+}
+CAPTION_FACTS = [f"{RESULTS}/report/captions/{name}.rst" for name in FIGURE_NAMES]
+CLAIMS = f"{RESULTS}/stats/claims.parquet"
+CLAIMS_DETAIL = f"{RESULTS}/stats/claims_detail.parquet"
+MANIFEST = f"{RESULTS}/MANIFEST.tsv"
+ARCHIVE = f"{RESULTS}/archive/swarmscale-artefacts.tar.gz"
+
+
+def figure_files(name):
+    """The PDF and PNG of one figure."""
+    return [f"{RESULTS}/figures/{name}.pdf", f"{RESULTS}/figures/{name}.png"]
+
+
+RESOLVED_CONFIG = f"{RESULTS}/config.resolved.json"
+
+
+def manifest_entries():
+    """Every artefact MANIFEST.tsv lists (and the archive bundles), mapped to its rule.
+
+    Per-episode MCAP trajectories are not listed: they are large, and the
+    tables hold every metric computed from them.
+    """
+    entries = {path: TABLE_RULES[name] for name, path in TABLES.items()}
+    entries.update({path: "train" for path in train_targets("policy.pt")})
+    entries.update({path: "train" for path in train_targets("curve.parquet")})
+    entries.update({path: "ablation_group" for path in ablation_targets()})
+    entries[RESOLVED_CONFIG] = "resolved_config"
+    entries.update({CLAIMS: "stats_claims", CLAIMS_DETAIL: "stats_claims"})
+    for name in FIGURE_NAMES:
+        entries.update({path: f"figure_{name}" for path in figure_files(name)})
+    entries.update({path: "report_text" for path in [*REPORT_TEXT.values(), *CAPTION_FACTS]})
+    return entries
+
+
+def report_targets():
+    """Final targets of the report stage (for rule all)."""
+    return [CLAIMS, *[f for name in FIGURE_NAMES for f in figure_files(name)], MANIFEST, ARCHIVE]

@@ -7,15 +7,6 @@
 # Logic: swarmscale.evaluate, swarmscale.aggregate; columns: docs/METRICS.md.
 
 
-def positions_targets():
-    """positions.parquet of every evaluation job of the main variants (the paper: dgql)."""
-    return [
-        f"{eval_dir(t, v, s, n)}/positions.parquet"
-        for t, v, s, n in STUDY.eval_jobs()
-        if v in STUDY.variants
-    ]
-
-
 # One job per (task, variant) evaluates every seed at every N of
 # evaluate.n_agents and writes the per-(seed, N) files: all seeds of a size run
 # in one VMAS batch (5.8x faster than one batch per seed), and the ~5 s of

@@ -4,55 +4,6 @@
 #   seed (bootstrap seed), n_boot, kde_sizes, trajectory_sizes, claims (claims.yaml path).
 # Logic: swarmscale.claims, swarmscale.figures, swarmscale.report.
 
-TABLES = {name: f"{RESULTS}/tables/{name}.parquet" for name in ("train", "eval", "positions", "bench")}
-FIGURE_NAMES = ("fig1_cost", "fig4_training", "fig5_scaling", "fig6_kde", "fig7_trajectories",
-                "fig_zero_shot")
-# Rules that write the tables (listed in MANIFEST.tsv as their producers).
-TABLE_RULES = {"train": "aggregate_train", "eval": "aggregate_eval",
-               "positions": "aggregate_positions", "bench": "aggregate_bench"}
-REPORT_TEXT = {
-    "claims_rst": f"{RESULTS}/report/claims.rst",
-    "claims_md": f"{RESULTS}/stats/claims.md",
-    "provenance": f"{RESULTS}/report/provenance.rst",
-}
-CAPTION_FACTS = [f"{RESULTS}/report/captions/{name}.rst" for name in FIGURE_NAMES]
-CLAIMS = f"{RESULTS}/stats/claims.parquet"
-CLAIMS_DETAIL = f"{RESULTS}/stats/claims_detail.parquet"
-MANIFEST = f"{RESULTS}/MANIFEST.tsv"
-ARCHIVE = f"{RESULTS}/archive/swarmscale-artefacts.tar.gz"
-
-
-def figure_files(name):
-    """The PDF and PNG of one figure."""
-    return [f"{RESULTS}/figures/{name}.pdf", f"{RESULTS}/figures/{name}.png"]
-
-
-RESOLVED_CONFIG = f"{RESULTS}/config.resolved.json"
-
-
-def manifest_entries():
-    """Every artefact MANIFEST.tsv lists (and the archive bundles), mapped to its rule.
-
-    Per-episode MCAP trajectories are not listed: they are large, and the
-    tables hold every metric computed from them.
-    """
-    entries = {path: TABLE_RULES[name] for name, path in TABLES.items()}
-    entries.update({path: "train" for path in train_targets("policy.pt")})
-    entries.update({path: "train" for path in train_targets("curve.parquet")})
-    entries.update({path: "ablation_group" for path in ablation_targets()})
-    entries[RESOLVED_CONFIG] = "resolved_config"
-    entries.update({CLAIMS: "stats_claims", CLAIMS_DETAIL: "stats_claims"})
-    for name in FIGURE_NAMES:
-        entries.update({path: f"figure_{name}" for path in figure_files(name)})
-    entries.update({path: "report_text" for path in [*REPORT_TEXT.values(), *CAPTION_FACTS]})
-    return entries
-
-
-def report_targets():
-    """Final targets of the report stage (for rule all)."""
-    return [CLAIMS, *[f for name in FIGURE_NAMES for f in figure_files(name)], MANIFEST, ARCHIVE]
-
-
 rule stats_claims:
     input:
         train=TABLES["train"],
