@@ -35,6 +35,8 @@
 # mktemp dir), so the repository's results/ is untouched.
 # Environment: SWARMSCALE_TEST_DIR, SWARMSCALE_TEST_CONFIG (config/smoke.yaml),
 # SWARMSCALE_TEST_TIMEOUT (seconds to wait for a running train job, 900),
+# SWARMSCALE_TEST_CANCEL_AFTER (seconds a train job has run when it is
+# cancelled, 8: past the job's Snakemake start-up, inside the training),
 # SWARMSCALE_SLURM_DIR (cluster state dir, as for cluster.sh).
 set -euo pipefail
 
@@ -42,6 +44,7 @@ REPO="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
 CLUSTER="$REPO/scripts/slurm/cluster.sh"
 CONFIGFILE="${SWARMSCALE_TEST_CONFIG:-config/smoke.yaml}"
 WAIT_TIMEOUT="${SWARMSCALE_TEST_TIMEOUT:-900}"
+CANCEL_AFTER="${SWARMSCALE_TEST_CANCEL_AFTER:-8}"
 STATE_DIR="${SWARMSCALE_SLURM_DIR:-/var/lib/swarmscale-slurm}"
 JOBCOMP="$STATE_DIR/log/jobcomp.log"
 SLURM_PROFILE=workflow/profiles/slurm
@@ -69,7 +72,7 @@ while (($#)); do
             TARGETS=(results/tables/train.parquet results/tables/eval.parquet)
             ;;
         -h | --help)
-            sed -n '2,37p' "${BASH_SOURCE[0]}"
+            awk 'NR > 1 && /^set -euo pipefail/ {exit} NR > 1' "${BASH_SOURCE[0]}"
             exit 0
             ;;
         *)
@@ -137,6 +140,20 @@ run_snakemake() {
     shift 2
     (cd "$dir" && PYTHONPATH="$dir/src${PYTHONPATH:+:$PYTHONPATH}" exec snakemake "$@") \
         >"$out" 2>&1
+}
+
+# elapsed_seconds [[D-]H:]M:S: squeue's %M as seconds.
+elapsed_seconds() {
+    local t="$1" days=0 total=0 part
+    if [[ "$t" == *-* ]]; then
+        days="${t%%-*}"
+        t="${t#*-}"
+    fi
+    IFS=: read -ra parts <<<"$t"
+    for part in "${parts[@]}"; do
+        total=$((total * 60 + 10#$part))
+    done
+    echo $((days * 86400 + total))
 }
 
 show_tail() { echo "--- tail of $1" >&2; tail -n 40 "$1" >&2; }
@@ -223,14 +240,16 @@ FAULT_PID=$!
 victim=""
 comment=""
 while ((SECONDS - t < WAIT_TIMEOUT)); do
-    # %i job id, %k comment (rule_<name>_wildcards_<...>), %Z working directory
-    while IFS='|' read -r id com dir; do
-        if [[ "$dir" == "$WORK/fault" && "$com" == rule_train* ]]; then
+    # %i job id, %k comment (rule_<name>_wildcards_<...>), %Z working
+    # directory, %M time it has run ([[d-]h:]m:s)
+    while IFS='|' read -r id com dir ran; do
+        if [[ "$dir" == "$WORK/fault" && "$com" == rule_train* ]] \
+            && (($(elapsed_seconds "$ran") >= CANCEL_AFTER)); then
             victim="$id"
             comment="$com"
             break
         fi
-    done < <(squeue --noheader --states=RUNNING --format='%i|%k|%Z' 2>/dev/null || true)
+    done < <(squeue --noheader --states=RUNNING --format='%i|%k|%Z|%M' 2>/dev/null || true)
     [[ -n "$victim" ]] && break
     kill -0 "$FAULT_PID" 2>/dev/null || break
     sleep 0.5
@@ -239,7 +258,7 @@ if [[ -z "$victim" ]]; then
     show_tail "$WORK/fault-1.log"
     die "no running train job of the fault run seen within ${WAIT_TIMEOUT} s"
 fi
-log "scancel $victim ($comment)"
+log "scancel $victim ($comment), running for >= ${CANCEL_AFTER} s"
 scancel "$victim"
 rc=0
 wait "$FAULT_PID" || rc=$?
