@@ -41,6 +41,12 @@ bench: $(STAMP)
 	$(BIN)/swarmscale bench eval
 	$(BIN)/swarmscale bench cost
 
+# A real one-node Slurm on this host (installs slurm-wlm + munge when missing):
+# smoke study through sbatch, tables equal to a local run, scancel + resume.
+# SLURM_ARGS=--quick builds only the train/eval tables (docs/CLUSTER.md).
+test-slurm: $(STAMP)
+	scripts/slurm/test-slurm.sh $(SLURM_ARGS)
+
 lock:
 	scripts/lock.sh
 
