@@ -32,6 +32,9 @@ def doc_tables() -> dict[str, list[dict[str, str]]]:
             current = head.group(1)
             tables[current] = []
             continue
+        if line.startswith("#"):  # any other heading ends the table
+            current = None
+            continue
         if current and line.startswith("| ") and not line.startswith(("| name", "| ---")):
             cells = [c.strip() for c in line.strip().strip("|").split("|")]
             assert len(cells) == 4, f"bad glossary row: {line}"
@@ -98,3 +101,11 @@ def test_write_table_keeps_schema_and_metadata(tmp_path):
     assert schema.field("x").metadata[b"unit"] == b"m"
     assert schema.metadata[b"swarmscale.a"] == b"b"
     assert not list(tmp_path.glob(".*tmp*"))
+
+
+def test_bench_columns_documented_both_ways():
+    from swarmscale.bench import COLUMNS
+
+    text = DOC.read_text().split("# Cost benchmark", 1)[1]
+    names = re.findall(r"^\| `(\w+)` \|", text, flags=re.M)
+    assert names == list(COLUMNS)
