@@ -9,7 +9,7 @@ The test works on two copies of the workflow in a temporary directory, so it
 neither reads nor writes the repository's ``results/``. It takes a few smoke
 runs' worth of time; run it with ``pytest -m e2e tests/test_fault_local.py``.
 ``SWARMSCALE_E2E_TIMEOUT`` (seconds per Snakemake run, default 1800) bounds
-each run; ``SWARMSCALE_E2E_KILL_AFTER`` (default 1 s) is how long a train job
+each run; ``SWARMSCALE_E2E_KILL_AFTER`` (default 5 s) is how long a train job
 runs before the kill.
 """
 
@@ -38,7 +38,7 @@ BASE_ARGS = ["--cores", "2", "--configfile", "config/smoke.yaml"]
 TIMEOUT = float(os.environ.get("SWARMSCALE_E2E_TIMEOUT", "1800"))
 # Seconds a train job runs before the kill: long enough to be inside the job,
 # short enough to come before it ends.
-KILL_AFTER = float(os.environ.get("SWARMSCALE_E2E_KILL_AFTER", "1.0"))
+KILL_AFTER = float(os.environ.get("SWARMSCALE_E2E_KILL_AFTER", "5.0"))
 # Never copied: outputs, Snakemake state, environments and caches.
 COPY_IGNORE = shutil.ignore_patterns(
     ".git", ".venv", "results", ".snakemake", "__pycache__", "*.egg-info",
