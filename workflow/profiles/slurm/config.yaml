@@ -65,10 +65,12 @@ set-resources:
     # gres: "gpu:1"
     # gpu: 1
     # slurm_partition: gpu
-  evaluate:
+  evaluate_main: &evaluate_job
+    # One (task, variant): every seed x every N (8 x 17 batches of 32 episodes).
     runtime: 60
     mem_mb: 2000
     # gres: "gpu:1"
+  evaluate_ablation: *evaluate_job
   bench_cost:
     # Timing benchmark: ask for the whole node's attention and an exclusive
     # allocation so that neighbours do not disturb the measured cost.
