@@ -142,3 +142,14 @@ def test_snakemake_lint_is_quiet_but_for_conda(dry_copy):
     proc = snakemake(dry_copy, "--lint", check=False)
     lints = {ln.strip() for ln in proc.stdout.splitlines() if ln.strip().startswith("* ")}
     assert lints <= {"* Specify a conda environment or container for each rule.:"}, lints
+
+
+def test_slurm_profile_sizes_exactly_the_dag_rules(dry_copy):
+    import yaml
+
+    proc = snakemake(dry_copy, "--list-rules")
+    rules = {ln.strip() for ln in proc.stdout.splitlines() if ln.strip()} - {"all"}
+    profile = yaml.safe_load((ROOT / "workflow/profiles/slurm/config.yaml").read_text())
+    sized = set(profile["set-resources"])
+    assert sized - rules == set(), "set-resources names rules that do not exist (ignored silently)"
+    assert rules - sized == set(), "rules without Slurm resources"
