@@ -8,7 +8,7 @@ BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed-from-lock
 CORES ?= 2
 
-.PHONY: paper test smoke lint lock bench clean-results venv test-slurm
+.PHONY: paper test smoke lint lock bench clean-results venv test-slurm test-slurm-quick
 
 venv: $(STAMP)
 
@@ -41,11 +41,15 @@ bench: $(STAMP)
 	$(BIN)/swarmscale bench eval
 	$(BIN)/swarmscale bench cost
 
-# A real one-node Slurm on this host (installs slurm-wlm + munge when missing):
-# smoke study through sbatch, tables equal to a local run, scancel + resume.
-# SLURM_ARGS=--quick builds only the train/eval tables (docs/CLUSTER.md).
+# Slurm path end to end on a one-node Slurm cluster on this host (needs root;
+# installs slurm-wlm + munge with apt-get when missing): local run vs Slurm run
+# vs scancel of a train job + rerun, tables compared value by value.
 test-slurm: $(STAMP)
 	scripts/slurm/test-slurm.sh $(SLURM_ARGS)
+
+# The CI-sized variant: only results/tables/{train,eval}.parquet, no separate clean Slurm run.
+test-slurm-quick: $(STAMP)
+	scripts/slurm/test-slurm.sh --quick
 
 lock:
 	scripts/lock.sh

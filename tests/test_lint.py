@@ -30,4 +30,4 @@ def test_lock_pins_everything_exactly_and_no_cuda():
 def test_ci_runs_the_readme_test_command():
     ci = (ROOT / ".ci" / "run").read_text()
     readme = (ROOT / "README.md").read_text()
-    assert "make test" in ci and "make test" in readme
+    assert "make test\n" in ci and "make test" in readme
