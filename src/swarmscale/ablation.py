@@ -31,12 +31,6 @@ from swarmscale import stats
 METRIC = "terminal_distance"
 
 
-def _seed_episode(df: pd.DataFrame, metric: str) -> np.ndarray:
-    """Rows: seeds; columns: episodes (NaN-padded)."""
-    wide = df.pivot_table(index="seed", columns="episode", values=metric, aggfunc="mean")
-    return wide.to_numpy(dtype=float)
-
-
 def compare_to_reference(
     eval_df: pd.DataFrame,
     group: str,
@@ -70,7 +64,8 @@ def compare_to_reference(
                 if v_n.empty or r_n.empty:
                     rows.append({**row, "verdict": "not tested"})
                     continue
-                est, lo, hi = stats.iqm_bootstrap_ci(_seed_episode(v_n, metric), rng, n_boot)
+                scores = stats.seed_episode_matrix(v_n, metric)
+                est, lo, hi = stats.iqm_bootstrap_ci(scores, rng, n_boot)
                 per_ep = pd.concat(
                     [v_n.groupby("episode")[metric].mean().rename("v"),
                      r_n.groupby("episode")[metric].mean().rename("r")], axis=1,
@@ -78,7 +73,7 @@ def compare_to_reference(
                 test = stats.wilcoxon_paired(per_ep["v"].to_numpy(), per_ep["r"].to_numpy())
                 rows.append({
                     **row, "iqm": est, "ci_low": lo, "ci_high": hi,
-                    "ref_iqm": stats.iqm(_seed_episode(r_n, metric)),
+                    "ref_iqm": stats.iqm(stats.seed_episode_matrix(r_n, metric)),
                     "median_diff": float(np.median(per_ep["v"] - per_ep["r"])),
                     "statistic": test.statistic, "p_value": test.p_value,
                     "a12": stats.a12(v_n[metric].to_numpy(), r_n[metric].to_numpy()),

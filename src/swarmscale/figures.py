@@ -153,12 +153,6 @@ def _arena(ax: plt.Axes, xy: pd.DataFrame | None = None) -> None:
     ax.set_aspect("equal")
 
 
-def _seed_episode_matrix(df: pd.DataFrame, metric: str) -> np.ndarray:
-    """Rows of one (task, variant, N) -> array (n_seeds, n_episodes), NaN-padded."""
-    mat = df.pivot_table(index="seed", columns="episode", values=metric, aggfunc="mean")
-    return mat.to_numpy(float)
-
-
 # --------------------------------------------------------------------------- Figure 1
 
 
@@ -563,7 +557,7 @@ def fig7_trajectories(
 def _iqm_curve(df: pd.DataFrame, metric: str, rng: np.random.Generator, n_boot: int):
     rows = []
     for n, g in df.groupby("n_agents"):
-        mat = _seed_episode_matrix(g, metric)
+        mat = stats.seed_episode_matrix(g, metric)
         if np.isfinite(mat).any():
             rows.append((n, *stats.iqm_bootstrap_ci(mat, rng, n_boot)))
     return pd.DataFrame(rows, columns=["n_agents", "iqm", "lo", "hi"])

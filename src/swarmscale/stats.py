@@ -105,6 +105,17 @@ class HingeResult:
 # --------------------------------------------------------------------------- checks
 
 
+def seed_episode_matrix(df: pd.DataFrame, metric: str) -> np.ndarray:
+    """df: rows of one (task, variant, N) of the eval table -> array (n_seeds, n_episodes).
+
+    The adapter from the evaluation table to this module's score-array
+    contract: one row per training seed, one column per evaluation episode,
+    NaN where a seed lacks an episode.
+    """
+    mat = df.pivot_table(index="seed", columns="episode", values=metric, aggfunc="mean")
+    return mat.to_numpy(float)
+
+
 def check_scores(scores: np.ndarray, name: str = "scores", min_rows: int = 1,
                  min_cols: int = 1) -> np.ndarray:
     """scores: array (n_rows, n_cols); returns it as float64 after checking the shape.
