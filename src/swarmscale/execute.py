@@ -89,7 +89,8 @@ class DecentralisedPolicy:
         if isinstance(conv, GCNConv):
             # Symmetric normalisation 1/sqrt(deg_j deg_i) with the received degrees.
             z = conv.lin(ego)  # (B, N, 1 + kk, C)
-            own_deg = torch.full((b, n, 1), float(kk + int(conv.add_self_loops)), dtype=z.dtype)
+            own_deg = torch.full((b, n, 1), float(kk + int(conv.add_self_loops)), dtype=z.dtype,
+                                 device=z.device)
             out = (z[:, :, 1:] / torch.sqrt(recv_deg * own_deg).unsqueeze(-1)).sum(dim=2)
             if conv.add_self_loops:
                 out = out + z[:, :, 0] / own_deg
@@ -130,7 +131,7 @@ class DecentralisedPolicy:
                     recv_deg = None
                     if is_gcn:
                         deg = float(kk + int(model.convs[index].add_self_loops))
-                        own = torch.full((b, n, 1), deg, dtype=h.dtype)
+                        own = torch.full((b, n, 1), deg, dtype=h.dtype, device=h.device)
                         recv_deg = gather_neighbours(own, nbr).squeeze(-1)
                     self.payload_floats.append(h.shape[-1] + int(is_gcn))
                     h = self._ego_round(index, h, recv, recv_deg)
