@@ -39,15 +39,22 @@ from swarmscale.config import RunConfig, load_config, validate_config
 __all__ = ["main", "reference_train", "run", "run_child"]
 
 
-def _paper_run(task: str, episodes: int, config: str | None) -> RunConfig:
+def _paper_run(task: str, episodes: int | None, configs: list[str] | None) -> RunConfig:
+    """The main variant's seed-0 run of the config (episodes replaced unless None).
+
+    The config is the repository's ``config/config.yaml`` with ``configs``
+    merged on top in order, as ``snakemake --configfile`` does.
+    """
     import dataclasses
     from pathlib import Path
 
-    path = Path(config) if config else Path(__file__).resolve().parents[2] / "config/config.yaml"
-    if not path.is_file():
-        path = Path("config/config.yaml")
-    study = validate_config(load_config([path]))
+    base = Path(__file__).resolve().parents[2] / "config/config.yaml"
+    if not base.is_file():
+        base = Path("config/config.yaml")
+    study = validate_config(load_config([base, *(configs or [])]))
     run = study.run(task, study.variants[0], 0)
+    if episodes is None:
+        return run
     return dataclasses.replace(run, train=dataclasses.replace(run.train, episodes=episodes))
 
 
@@ -141,7 +148,7 @@ def _fast_train(run: RunConfig) -> dict[str, Any]:
             "wall_seconds": time.perf_counter() - start}
 
 
-def run_child(which: str, task: str, episodes: int, config: str | None) -> dict[str, Any]:
+def run_child(which: str, task: str, episodes: int, config: list[str] | None) -> dict[str, Any]:
     """Run one implementation in this process (1 thread) and report its figures."""
     torch.set_num_threads(1)
     run_cfg = _paper_run(task, episodes, config)
@@ -161,7 +168,7 @@ def run_child(which: str, task: str, episodes: int, config: str | None) -> dict[
 
 
 def run(
-    episodes: int = 20, task: str = "go_to_position", config: str | None = None,
+    episodes: int = 20, task: str = "go_to_position", config: list[str] | None = None,
     reference_episodes: int | None = None,
 ) -> dict[str, Any]:
     """Benchmark both implementations, each in its own subprocess.
@@ -169,7 +176,7 @@ def run(
     Args:
         episodes: Episodes of the swarmscale run.
         task: Task name.
-        config: Config file (default: the repository's ``config/config.yaml``).
+        config: Config files merged on top of the repository's ``config/config.yaml``.
         reference_episodes: Episodes of the reference run (default: ``episodes``).
 
     Returns:
@@ -180,8 +187,8 @@ def run(
     for which, eps in (("swarmscale", episodes), ("reference", reference_episodes or episodes)):
         cmd = [sys.executable, "-m", "swarmscale.bench_train", "--child", which,
                "--episodes", str(eps), "--task", task]
-        if config:
-            cmd += ["--config", config]
+        for path in config or []:
+            cmd += ["--configfile", str(path)]
         proc = subprocess.run(cmd, capture_output=True, text=True, check=False)
         if proc.returncode != 0:
             raise RuntimeError(f"bench_train child {which} failed:\n{proc.stderr[-2000:]}")
@@ -205,14 +212,26 @@ def main(argv: list[str] | None = None) -> int:
     """Command line: print the throughput table (or, with --child, one JSON line)."""
     parser = argparse.ArgumentParser(prog="swarmscale bench train", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--episodes", type=int, default=20, help="episodes per run (default 20)")
-    parser.add_argument("--reference-episodes", type=int, default=None,
-                        help="episodes of the reference run (default: --episodes)")
+    parser.add_argument("--episodes", type=int, default=None,
+                        help="episodes of the swarmscale run (default: the config's "
+                             "train.episodes, i.e. one full paper run: 1000)")
+    parser.add_argument("--reference-episodes", type=int, default=30,
+                        help="episodes of the reference loop (default 30: its cost per "
+                             "episode is constant, ~0.8 s here)")
     parser.add_argument("--task", default="go_to_position")
-    parser.add_argument("--config", default=None, help="config YAML (default config/config.yaml)")
+    parser.add_argument("--configfile", dest="config", action="append", default=None,
+                        metavar="YAML",
+                        help="config merged on top of config/config.yaml (repeatable, as "
+                             "snakemake --configfile)")
     parser.add_argument("--json", action="store_true", help="print the result as JSON")
     parser.add_argument("--child", choices=("swarmscale", "reference"), help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
+    for flag, value in (("--episodes", args.episodes),
+                        ("--reference-episodes", args.reference_episodes)):
+        if value is not None and value < 1:
+            parser.error(f"{flag}: must be >= 1, got {value}")
+    if args.episodes is None:
+        args.episodes = _paper_run(args.task, None, args.config).train.episodes
     if args.child:
         print(json.dumps(run_child(args.child, args.task, args.episodes, args.config)))
         return 0
