@@ -25,7 +25,7 @@ def tiny_run(task="go_to_position", variant="dgql", seed=0, **train_over):
     task_cfg = TaskConfig(name=task, max_steps=8,
                           obstacle_center=(-0.1, 0.1) if task != "go_to_position" else None)
     over = dict(episodes=4, n_agents=4, num_envs=2, validate_every=2, validation_episodes=2,
-                target_update=5)
+                target_update=5, compile=False)  # eager here; tests/test_optim.py compiles
     over.update(train_over)
     return RunConfig(task_cfg, ModelConfig(hidden=8, head_hidden=8), TrainConfig(**over),
                      variant, seed)
@@ -162,7 +162,7 @@ def test_obstacle_task_trains(tmp_path):
 def test_non_finite_loss_raises(tmp_path, monkeypatch, backend):
     real = train_mod.td_loss
     monkeypatch.setattr(train_mod, "td_loss", lambda q, a, y: real(q, a, y) * float("nan"))
-    monkeypatch.setattr(train_mod.GATTDStep, "__call__",
+    monkeypatch.setattr(train_mod.FusedGATUpdate, "__call__",
                         lambda self, *args, **kw: torch.tensor(float("nan")))
     with pytest.raises(FloatingPointError, match="non-finite TD loss at gradient step"):
         _train(tmp_path, "nan", tiny_run(backend=backend))
@@ -217,18 +217,31 @@ def test_flat_adam_equals_torch_adam_bitwise():
 
 @pytest.mark.parametrize("task", ["go_to_position", "obstacle_avoidance"])
 def test_force_env_is_bit_identical_to_swarm_env(task):
+    """The lean VMAS step equals vmas.Environment.step, contacts and obstacle included."""
     from swarmscale.env import SwarmEnv
     from swarmscale.train import ForceSwarmEnv
 
-    cfg = tiny_run(task=task).task
-    a, b = SwarmEnv(cfg, 6, 3), ForceSwarmEnv(cfg, 6, 3)
+    cfg = dataclasses.replace(tiny_run(task=task).task, max_steps=100)
+    a, b = SwarmEnv(cfg, 10, 3), ForceSwarmEnv(cfg, 10, 3)
     assert torch.equal(a.reset([1, 2, 3]), b.reset([1, 2, 3]))
     gen = torch.Generator().manual_seed(0)
-    for _ in range(30):
-        act = torch.randint(0, 9, (3, 6), generator=gen)
+    closest = nearest_obstacle = math.inf
+    for t in range(100):
+        # drive the swarm to the goal (through the obstacle) with random jitter: contacts
+        act = torch.where(torch.rand(3, 10, generator=gen) < 0.7, torch.tensor(5),  # (-1, +1)
+                          torch.randint(0, 9, (3, 10), generator=gen))
         (oa, ra), (ob, rb) = a.step(act), b.step(act)
-        assert torch.equal(oa, ob) and torch.equal(ra, rb)
+        assert torch.equal(oa, ob) and torch.equal(ra, rb), f"step {t}"
+        pos = a.positions()
+        gap = torch.cdist(pos, pos) + torch.eye(10) * 1e9
+        closest = min(closest, float(gap.min()))
+        if cfg.has_obstacle:
+            to_obstacle = torch.linalg.vector_norm(pos - torch.tensor(cfg.obstacle_center), dim=-1)
+            nearest_obstacle = min(nearest_obstacle, float(to_obstacle.min()))
     assert torch.equal(a.positions(), b.positions())
+    assert closest < 2 * cfg.agent_radius + 0.01  # agents did touch: collisions were exercised
+    if cfg.has_obstacle:
+        assert nearest_obstacle < cfg.obstacle_radius + cfg.agent_radius + 0.01
 
 
 @pytest.mark.slow

@@ -198,8 +198,9 @@ class TrainConfig:
     """Base seed of the validation episodes' start states."""
     backend: str = "dense"
     """Learning-step implementation: pyg (reference layers) or dense (equivalent, faster)."""
-    compile: bool = False
-    """Wrap the dense gradient step in torch.compile (same maths, faster on long runs)."""
+    compile: bool = True
+    """Compile the GAT fast path (whole gradient step, target and acting forwards) with
+    torch inductor: same maths, float rounding differs from eager; needs a C++ compiler."""
 
     def __post_init__(self) -> None:
         for key in (

@@ -259,8 +259,13 @@ class GATTDStep:
         self.convs = list(model.convs)
         self.linears = [m for m in model.head if isinstance(m, torch.nn.Linear)]
         self.params = [p for p in model.parameters()]
-        order = {id(p): i for i, p in enumerate(self.params)}
-        self._slot = order
+        slot = {id(p): i for i, p in enumerate(self.params)}
+        # parameter positions per layer (plain ints: no id() lookups in compiled code)
+        self._conv_slots = [
+            (slot[id(c.lin.weight)], slot[id(c.att_src)], slot[id(c.att_dst)], slot[id(c.bias)])
+            for c in self.convs
+        ]
+        self._lin_slots = [(slot[id(lin.weight)], slot[id(lin.bias)]) for lin in self.linears]
 
     @staticmethod
     def supports(model: torch.nn.Module) -> bool:
@@ -343,7 +348,7 @@ class GATTDStep:
         if index is None:
             src = _sources(nbr, self.convs[0].add_self_loops)
             index = (flat_neighbour_index(src), _dense_positions(src))
-        loss, new = self._grads(obs, index, actions, target, masks)
+        loss, new = self._grads(self.params, obs, index, actions, target, masks)
         if all(p.grad is not None for p in self.params):
             torch._foreach_copy_([p.grad for p in self.params], new)
         else:
@@ -352,10 +357,84 @@ class GATTDStep:
         return loss
 
     def _grads(
-        self, obs: Tensor, index: tuple[Tensor, Tensor], actions: Tensor, target: Tensor,
-        masks: list[Tensor] | None,
+        self, params: list[Tensor], obs: Tensor, index: tuple[Tensor, Tensor], actions: Tensor,
+        target: Tensor, masks: list[Tensor] | None,
     ) -> tuple[Tensor, list[Tensor]]:
-        """Loss and gradients in parameter order (pure tensor code, compilable)."""
+        """Loss and gradients in parameter order (pure tensor code, compilable).
+
+        Every weight is read from ``params`` (the model's parameters in
+        ``model.parameters()`` order, or views of one flat vector), never from
+        the modules, so a compiled caller can pass the weights as inputs.
+        """
+        b, n, _ = obs.shape
+        m = b * n
+        q, saved, head_in = self._forward(params, obs, index, masks)
+        act_flat = actions.reshape(m, 1)
+        diff = q.gather(1, act_flat).squeeze(1) - target.reshape(m)
+        loss = (diff * diff).mean()
+        # ---- backward
+        grads: dict[int, Tensor] = {}
+        n_lin = len(self._lin_slots)
+        dq = torch.zeros_like(q).scatter_(1, act_flat, (diff * (2.0 / m)).unsqueeze(1))
+        dx = dq
+        for i in range(n_lin - 1, -1, -1):
+            i_w, i_b = self._lin_slots[i]
+            xin = head_in[i]
+            grads[i_w] = dx.t() @ xin
+            grads[i_b] = dx.sum(0)
+            dx = dx @ params[i_w]
+            if i > 0:
+                dx = dx * torch.sign(xin)  # relu output: 1 where > 0, else 0
+        dh = dx
+        for li in range(len(self.convs) - 1, -1, -1):
+            conv = self.convs[li]
+            i_w, i_src, i_dst, i_b = self._conv_slots[li]
+            h, z, att, gidx, pos, wmat, e, alpha, y_act, mask = saved[li]
+            if mask is not None:
+                dh = dh * mask
+            d_out = dh * self.act_grad(y_act)  # (M, C)
+            grads[i_b] = d_out.sum(0)
+            d_out_b = d_out.view(b, n, -1)
+            d_w = torch.bmm(d_out_b, z.view(b, n, -1).transpose(1, 2))  # (B, N, N)
+            d_alpha = d_w.view(-1).index_select(0, pos).view(m, -1)  # (M, S)
+            d_z = torch.bmm(wmat.transpose(1, 2), d_out_b).view(m, -1)  # (M, C)
+            d_el = alpha * (d_alpha - (alpha * d_alpha).sum(-1, keepdim=True))
+            d_e = torch.where(e > 0, d_el, d_el * conv.negative_slope)
+            d_ad = d_e.sum(-1)
+            d_as = torch.zeros(m, dtype=z.dtype, device=z.device)
+            d_as = d_as.index_add_(0, gidx, d_e.reshape(-1))
+            d_a = torch.stack([d_as, d_ad], dim=1)  # (M, 2)
+            d_z = torch.addmm(d_z, d_a, att.t())
+            g_att = z.t() @ d_a  # (C, 2)
+            grads[i_src] = g_att[:, 0].reshape(params[i_src].shape)
+            grads[i_dst] = g_att[:, 1].reshape(params[i_dst].shape)
+            grads[i_w] = d_z.t() @ h
+            if li > 0:
+                dh = d_z @ params[i_w]
+        return loss, [grads[i] for i in range(len(self.params))]
+
+    def q_values(self, params: list[Tensor], obs: Tensor, index: tuple[Tensor, Tensor]) -> Tensor:
+        """Q-values without dropout (acting, targets), weights read from ``params``.
+
+        ``params`` may be another network's parameters of the same architecture
+        (the target network), in ``parameters()`` order.
+
+        Shapes:
+            obs: (B, N, n_obs); index: as :meth:`indices` for (B, N) -> (B, N, n_actions)
+        """
+        b, n, _ = obs.shape
+        q, _, _ = self._forward(params, obs, index, None)
+        return q.view(b, n, -1)
+
+    def _forward(
+        self, params: list[Tensor], obs: Tensor, index: tuple[Tensor, Tensor],
+        masks: list[Tensor] | None,
+    ) -> tuple[Tensor, list[tuple], list[Tensor]]:
+        """Forward pass, keeping what the backward needs.
+
+        Returns:
+            (q (M, A), per-layer saved tensors, inputs of the head's linears)
+        """
         model = self.model
         b, n, _ = obs.shape
         m = b * n
@@ -364,16 +443,17 @@ class GATTDStep:
         gidx, pos = index  # (M * S): sources in the flat node axis / in (B * N * N)
         s_ = gidx.shape[0] // m
         for li, conv in enumerate(self.convs):
-            w = conv.lin.weight
-            att = torch.stack([conv.att_src.view(-1), conv.att_dst.view(-1)], dim=1)  # (C, 2)
+            i_w, i_src, i_dst, i_b = self._conv_slots[li]
+            w = params[i_w]
+            att = torch.stack([params[i_src].view(-1), params[i_dst].view(-1)], dim=1)  # (C, 2)
             z = h @ w.t()  # (M, C)
             a = z @ att  # (M, 2)
             e = a[:, 0].index_select(0, gidx).view(m, s_) + a[:, 1].unsqueeze(1)
             alpha = _softmax(F.leaky_relu(e, conv.negative_slope))  # (M, S)
-            wmat = torch.zeros(b * n * n, dtype=z.dtype)
+            wmat = torch.zeros(b * n * n, dtype=z.dtype, device=z.device)
             wmat.index_put_((pos,), alpha.reshape(-1))
             wmat = wmat.view(b, n, n)
-            out = torch.bmm(wmat, z.view(b, n, -1)).view(m, -1) + conv.bias
+            out = torch.bmm(wmat, z.view(b, n, -1)).view(m, -1) + params[i_b]
             y_act = model.act(out)
             if masks is not None:
                 mask = masks[li]
@@ -385,49 +465,9 @@ class GATTDStep:
             h = h_next
         head_in = [h]
         x = h
-        for i, lin in enumerate(self.linears):
-            x = torch.addmm(lin.bias, x, lin.weight.t())
+        for i, (i_w, i_b) in enumerate(self._lin_slots):
+            x = torch.addmm(params[i_b], x, params[i_w].t())
             if i < len(self.linears) - 1:
                 x = torch.relu(x)
                 head_in.append(x)
-        q = x  # (M, A)
-        act_flat = actions.reshape(m, 1)
-        diff = q.gather(1, act_flat).squeeze(1) - target.reshape(m)
-        loss = (diff * diff).mean()
-        # ---- backward
-        grads: dict[int, Tensor] = {}
-        dq = torch.zeros_like(q).scatter_(1, act_flat, (diff * (2.0 / m)).unsqueeze(1))
-        dx = dq
-        for i in range(len(self.linears) - 1, -1, -1):
-            lin = self.linears[i]
-            xin = head_in[i]
-            grads[self._slot[id(lin.weight)]] = dx.t() @ xin
-            grads[self._slot[id(lin.bias)]] = dx.sum(0)
-            dx = dx @ lin.weight
-            if i > 0:
-                dx = dx * torch.sign(xin)  # relu output: 1 where > 0, else 0
-        dh = dx
-        for li in range(len(self.convs) - 1, -1, -1):
-            conv = self.convs[li]
-            h, z, att, gidx, pos, wmat, e, alpha, y_act, mask = saved[li]
-            if mask is not None:
-                dh = dh * mask
-            d_out = dh * self.act_grad(y_act)  # (M, C)
-            grads[self._slot[id(conv.bias)]] = d_out.sum(0)
-            d_out_b = d_out.view(b, n, -1)
-            d_w = torch.bmm(d_out_b, z.view(b, n, -1).transpose(1, 2))  # (B, N, N)
-            d_alpha = d_w.view(-1).index_select(0, pos).view(m, -1)  # (M, S)
-            d_z = torch.bmm(wmat.transpose(1, 2), d_out_b).view(m, -1)  # (M, C)
-            d_el = alpha * (d_alpha - (alpha * d_alpha).sum(-1, keepdim=True))
-            d_e = torch.where(e > 0, d_el, d_el * conv.negative_slope)
-            d_ad = d_e.sum(-1)
-            d_as = torch.zeros(m, dtype=z.dtype).index_add_(0, gidx, d_e.reshape(-1))
-            d_a = torch.stack([d_as, d_ad], dim=1)  # (M, 2)
-            d_z = torch.addmm(d_z, d_a, att.t())
-            g_att = z.t() @ d_a  # (C, 2)
-            grads[self._slot[id(conv.att_src)]] = g_att[:, 0].reshape(conv.att_src.shape)
-            grads[self._slot[id(conv.att_dst)]] = g_att[:, 1].reshape(conv.att_dst.shape)
-            grads[self._slot[id(conv.lin.weight)]] = d_z.t() @ h
-            if li > 0:
-                dh = d_z @ conv.lin.weight
-        return loss, [grads[i] for i in range(len(self.params))]
+        return x, saved, head_in  # x: q (M, A)

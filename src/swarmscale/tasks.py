@@ -180,6 +180,27 @@ class SwarmScenario(BaseScenario):
         """
         return torch.stack([a.state.pos for a in self.world.agents], dim=1)
 
+    def swarm_observation(self) -> Tensor:
+        """Every agent's :meth:`observation` at once.
+
+        Shapes:
+            output: (batch_dim, N, 6)
+        """
+        agents = self.world.agents
+        pos = torch.stack([a.state.pos for a in agents], dim=1)
+        vel = torch.stack([a.state.vel for a in agents], dim=1)
+        goal = self.goal_pos.expand(pos.shape[0], len(agents), 2)
+        return torch.cat([pos, vel, goal], dim=-1)
+
+    def swarm_reward(self) -> Tensor:
+        """Every agent's :meth:`reward` at once (Eq. 16/17).
+
+        Shapes:
+            output: (batch_dim, N)
+        """
+        self._reward_cache = task_reward(self.positions(), self.task)
+        return self._reward_cache
+
     def observation(self, agent: Agent) -> Tensor:
         """``[x, y, vx, vy, gx, gy]`` of one agent, shape (batch_dim, 6)."""
         goal = self.goal_pos.expand(agent.state.pos.shape[0], 2)

@@ -60,7 +60,7 @@ import numpy as np
 import pandas as pd
 import torch
 import torch.nn.functional as F
-from torch import Tensor, nn
+from torch import Tensor
 
 from swarmscale.checkpoint import save_policy
 from swarmscale.config import RunConfig
@@ -69,6 +69,7 @@ from swarmscale.env import SwarmEnv
 from swarmscale.graph import knn_neighbours, neighbours_to_edge_index
 from swarmscale.io import provenance, write_parquet
 from swarmscale.model import GraphQNetwork
+from swarmscale.optim import FlatAdam, FusedGATUpdate, flatten_parameters
 from swarmscale.replay import ReplayBatch, ReplayBuffer
 from swarmscale.tasks import ACTION_FORCES, SwarmScenario, goal_distance
 
@@ -88,14 +89,21 @@ CURVE_COLUMNS = (
 
 
 class ForceSwarmEnv(SwarmEnv):
-    """:class:`SwarmEnv` that hands VMAS the discrete actions' forces directly.
+    """:class:`SwarmEnv` that steps the VMAS world with the actions' forces directly.
 
-    VMAS's discrete-action path converts every agent's index to a force with
-    a dozen small tensor ops per agent and step; this environment maps the
-    same index through :data:`swarmscale.tasks.ACTION_FORCES` in one gather
-    and steps VMAS in continuous mode. The forces, hence trajectories and
-    rewards, are bit-identical (``tests/test_train.py`` checks it); a VMAS step
-    costs about 40% less.
+    ``vmas.Environment.step`` spends most of a step on wrapper work done per
+    agent in Python: converting each discrete index to a force (a dozen
+    small ops), cloning and checking each action, swapping VMAS's private RNG
+    state in and out, and asking the scenario for each agent's observation
+    and reward. This environment maps all indices through
+    :data:`swarmscale.tasks.ACTION_FORCES` in one gather, hands each agent its
+    force, advances VMAS's own ``World`` (the physics: forces, collisions,
+    integration) exactly as ``Environment.step`` does, and reads observations
+    and rewards for the whole swarm at once from the scenario. Trajectories,
+    observations and rewards are bit-identical to the VMAS environment's
+    (``tests/test_train.py`` checks both tasks); a step costs about half.
+    Nothing in these scenarios draws random numbers while stepping, so
+    skipping VMAS's RNG swap changes no stream.
     """
 
     def __init__(self, task, n_agents: int, num_envs: int, device: str = "cpu"):
@@ -111,6 +119,9 @@ class ForceSwarmEnv(SwarmEnv):
         )
         self.t = 0
         self._forces = ACTION_FORCES.to(device) * task.u_range
+        self._agents = list(self.env.world.agents)
+        if any(a.u_noise or a.action_script is not None for a in self._agents):
+            raise ValueError("ForceSwarmEnv: agents with action noise or scripts are not supported")
 
     def step(self, actions: Tensor) -> tuple[Tensor, Tensor]:
         """Apply one discrete action per agent (as :meth:`SwarmEnv.step`).
@@ -118,10 +129,17 @@ class ForceSwarmEnv(SwarmEnv):
         Shapes:
             actions: (B, N) int64 in [0, 9) -> obs (B, N, 6), reward (B, N)
         """
-        forces = self._forces[actions]  # (B, N, 2)
-        obs, rew, _, _ = self.env.step(list(forces.unbind(dim=1)))
+        forces = self._forces[actions.t()]  # (N, B, 2): one contiguous force block per agent
+        env, scenario = self.env, self.scenario
+        for agent, force in zip(self._agents, forces, strict=True):
+            agent.action.u = force
+            scenario.env_process_action(agent)  # the agent's dynamics turn u into its force
+        scenario.pre_step()
+        env.world.step()
+        scenario.post_step()
+        env.steps += 1
         self.t += 1
-        return torch.stack(obs, dim=1), torch.stack(rew, dim=1)
+        return scenario.swarm_observation(), scenario.swarm_reward()
 
 
 def train_episode_seed(seed: int, episode: int) -> int:
@@ -166,61 +184,6 @@ def _seed_everything(seed: int) -> tuple[torch.Generator, torch.Generator]:
     return explore, replay
 
 
-def _flatten_parameters(model: nn.Module) -> nn.Parameter:
-    """Make every parameter (and its gradient) a view into one flat tensor.
-
-    Adam and gradient clipping then run on one tensor instead of one per
-    parameter (the same elementwise maths). ``state_dict``/``load_state_dict``
-    work unchanged (views, in-place copies).
-    """
-    params = list(model.parameters())
-    flat = nn.Parameter(torch.cat([p.detach().reshape(-1) for p in params]))
-    flat.grad = torch.zeros_like(flat)
-    offset = 0
-    for p in params:
-        n = p.numel()
-        p.data = flat.data[offset:offset + n].view_as(p)
-        p.grad = flat.grad[offset:offset + n].view_as(p)
-        offset += n
-    return flat
-
-
-class FlatAdam:
-    """Adam on one flat parameter tensor, the exact update of ``torch.optim.Adam``.
-
-    Same arithmetic, in the same order, as PyTorch's single-tensor Adam
-    (no weight decay, no amsgrad), without the optimizer wrapper's per-call
-    overhead (``tests/test_train.py`` checks bit-equality with torch's).
-
-    Args:
-        param: The flat parameter (its ``.grad`` is read).
-        lr: Learning rate.
-        betas: (beta1, beta2).
-        eps: Denominator epsilon.
-    """
-
-    def __init__(self, param: Tensor, lr: float, betas: tuple[float, float] = (0.9, 0.999),
-                 eps: float = 1e-8):
-        self.param, self.lr, self.betas, self.eps = param, lr, betas, eps
-        self.exp_avg = torch.zeros_like(param)
-        self.exp_avg_sq = torch.zeros_like(param)
-        self.steps = 0
-
-    @torch.no_grad()
-    def step(self) -> None:
-        """One Adam update from ``param.grad``."""
-        beta1, beta2 = self.betas
-        grad = self.param.grad
-        self.steps += 1
-        self.exp_avg.lerp_(grad, 1 - beta1)
-        self.exp_avg_sq.mul_(beta2).addcmul_(grad, grad, value=1 - beta2)
-        bias_correction1 = 1 - beta1 ** self.steps
-        bias_correction2 = 1 - beta2 ** self.steps
-        step_size = self.lr / bias_correction1
-        denom = (self.exp_avg_sq.sqrt() / bias_correction2 ** 0.5).add_(self.eps)
-        self.param.addcdiv_(self.exp_avg, denom, value=-step_size)
-
-
 @dataclass
 class TrainResult:
     """What a training run returns besides its files."""
@@ -249,19 +212,25 @@ class Trainer:
         for p in self.target.parameters():
             p.requires_grad_(False)
         self.val_net = copy.deepcopy(self.target)
-        self.flat = _flatten_parameters(self.online)
+        self.flat = flatten_parameters(self.online)
+        # target and validation weights as flat vectors too (the fused forwards read them)
+        self._flats = {id(net): flatten_parameters(net) for net in (self.target, self.val_net)}
+        self._flats[id(self.online)] = self.flat
         self.optimizer = FlatAdam(self.flat, lr=self.cfg.lr)
         total = self.cfg.episodes * run.task.max_steps
         self.replay = ReplayBuffer(self.cfg.buffer_capacity, self.mcfg.n_obs, reserve=total)
         self._online_modules = list(self.online.modules())
         self.q_fn = dense_q if self.cfg.backend == "dense" else _pyg_q
-        self.fused = (
-            GATTDStep(self.online)
-            if self.cfg.backend == "dense" and GATTDStep.supports(self.online) else None
-        )
-        if self.cfg.compile and self.fused is not None:
-            # the hand-derived step is pure tensor code: inductor fuses its ~60 small ops
-            self.fused._grads = torch.compile(self.fused._grads, dynamic=False)
+        self.fused = None
+        if self.cfg.backend == "dense" and GATTDStep.supports(self.online):
+            # loss, hand-derived gradients, clipping and Adam in one function; compiled on demand
+            self.fused = FusedGATUpdate(self.online, self.flat, self.optimizer,
+                                        grad_clip=self.cfg.grad_clip, compile=self.cfg.compile)
+            if self.cfg.compile:
+                self.q_fn = self._fused_q
+        elif self.cfg.compile:
+            log.info("train.compile applies to the GAT fast path; %s/%s runs eager",
+                     self.mcfg.aggregator, self.cfg.backend)
         self.grad_steps = 0
         self.env_steps = 0
         self._envs: dict[tuple[int, int], SwarmEnv] = {}
@@ -300,21 +269,25 @@ class Trainer:
         for module in self._online_modules:
             module.training = training
 
+    def _fused_q(self, net: GraphQNetwork, obs: Tensor, nbr: Tensor) -> Tensor:
+        """Q-values through the compiled fused forward, from ``net``'s flat weights."""
+        assert self.fused is not None
+        return self.fused.q_values(self._flats[id(net)].data, obs, nbr)
+
     def _sync_target(self) -> None:
         self.target.load_state_dict(self.online.state_dict())
 
     # ------------------------------------------------------------------ learning
     def _gradient_step(
         self, batch_obs: Tensor, nbr: Tensor, actions: Tensor, y: Tensor,
-        index: tuple[Tensor, Tensor] | None = None, masks: list[Tensor] | None = None,
+        uniforms: list[Tensor] | None = None,
     ) -> Tensor:
         if self.fused is not None:  # hand-derived gradients, equal to autograd's (tested)
-            loss = self.fused(batch_obs, nbr, actions, y, masks=masks, index=index)
-        else:
-            q = self.q_fn(self.online, batch_obs, nbr)
-            loss = td_loss(q, actions, y)
-            self.flat.grad.zero_()
-            loss.backward()
+            return self.fused(batch_obs, nbr, actions, y, uniforms)
+        q = self.q_fn(self.online, batch_obs, nbr)
+        loss = td_loss(q, actions, y)
+        self.flat.grad.zero_()
+        loss.backward()
         if self.cfg.grad_clip is not None:
             torch.nn.utils.clip_grad_norm_([self.flat], self.cfg.grad_clip)
         self.optimizer.step()
@@ -345,14 +318,13 @@ class Trainer:
                     )
                     y = td_target(part.rewards, next_q.view(*part.rewards.shape, -1),
                                   self.cfg.gamma)
-                index = masks = None
-                if self.fused is not None:
-                    index = self.fused.indices(part.nbr)
-                    masks = self.fused.block_masks(seg, *part.obs.shape[1:3])
+                uniforms = None
+                if self.fused is not None:  # dropout draws of the whole segment at once
+                    uniforms = self.fused.block_uniforms(seg, *part.obs.shape[1:3])
                 for s in range(seg):
                     losses.append(self._gradient_step(
                         part.obs[s], part.nbr[s], part.actions[s], y[s],
-                        None if index is None else index[s], None if masks is None else masks[s]))
+                        None if uniforms is None else [u[s] for u in uniforms]))
                 self.grad_steps += seg
                 if self.grad_steps % period == 0:
                     self._sync_target()

@@ -14,6 +14,10 @@ try:
     STUDY: StudyConfig = validate_config(config)
 except ConfigError as err:
     raise ValueError(f"config: {err}") from None
+if config["train"]["compile"]:
+    from swarmscale.optim import check_compiler
+
+    check_compiler()  # a missing C++ compiler fails here, not in the first train job
 
 RESULTS = "results"
 
