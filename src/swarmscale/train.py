@@ -42,7 +42,11 @@ Speed (issue 3): the learning step uses :mod:`swarmscale.dense` (gathers over
 stored neighbour indices instead of PyG scatters), the replay stores the
 graphs as neighbour indices, the target values of all gradient steps of one
 collected step are computed in one batched forward (the target network is
-constant between syncs), and Adam runs on one flat parameter tensor.
+constant between syncs), and Adam runs on one flat parameter tensor. For GAT
+networks the whole gradient step is one function
+(:class:`swarmscale.optim.FusedGATUpdate`), compiled by inductor with
+``train.compile`` together with the target and acting forwards; VMAS's world
+is stepped without the per-agent wrapper work (:class:`ForceSwarmEnv`).
 """
 
 from __future__ import annotations
