@@ -296,23 +296,6 @@ class GATTDStep:
         pos = (rows + src).reshape(c, -1)
         return list(zip(gidx.unbind(0), pos.unbind(0), strict=True))
 
-    def block_masks(self, count: int, b: int, n: int) -> list[list[Tensor]] | None:
-        """Dropout masks of ``count`` gradient steps, drawn in one call per layer.
-
-        Returns:
-            ``count`` lists (one mask (B * N, hidden) per layer), or None when
-            dropout is inactive.
-        """
-        model = self.model
-        p_drop = model.dropout.p if model.training else 0.0
-        if p_drop == 0:
-            return None
-        per_layer = [
-            (torch.rand(count, b * n, conv.out_channels) >= p_drop).float().div_(1 - p_drop)
-            for conv in self.convs
-        ]
-        return [[layer[c] for layer in per_layer] for c in range(count)]
-
     @torch.no_grad()
     def __call__(
         self, obs: Tensor, nbr: Tensor, actions: Tensor, target: Tensor,

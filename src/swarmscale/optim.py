@@ -124,8 +124,9 @@ class _ShapeCompiled:
     (~60-150 us here, a third of the whole learning step at the paper's
     sizes). These functions are pure tensor code whose only varying inputs
     are tensors, so each new signature (shapes, dtypes, which inputs are
-    None) is traced once with ``make_fx`` into an FX graph (on clones, so
-    tracing mutates nothing) and handed to ``torch._inductor.compile``; calls
+    None) is traced once with ``make_fx`` into an FX graph (on fake tensors,
+    so tracing computes and mutates nothing) and handed to
+    ``torch._inductor.compile``; calls
     then go straight to the compiled graph. In-place updates of inputs (Adam)
     are applied by the compiled graph as in eager.
 
@@ -216,7 +217,6 @@ class FusedGATUpdate:
         if sum(self.numels) != flat.numel():
             raise ValueError("FusedGATUpdate: flat does not hold exactly the model's parameters")
         self.p_drop = float(model.dropout.p)
-        self.compiled = compile
         self._update = self._update_eager
         self._q = self._q_eager
         if compile:
@@ -227,8 +227,8 @@ class FusedGATUpdate:
     def block_uniforms(self, count: int, b: int, n: int) -> list[Tensor] | None:
         """Dropout uniforms of ``count`` steps, one draw per layer (global RNG).
 
-        The same draws as :meth:`GATTDStep.block_masks`: step ``c`` of layer
-        ``l`` keeps unit ``u`` where ``uniforms[l][c, u] >= p``.
+        Step ``c`` of layer ``l`` keeps unit ``u`` where ``uniforms[l][c, u] >= p``
+        (the update turns them into inverted-dropout masks).
 
         Returns:
             One (count, B * N, hidden) tensor per layer, or None when dropout
@@ -248,7 +248,7 @@ class FusedGATUpdate:
         self, flat: Tensor, exp_avg: Tensor, exp_avg_sq: Tensor, step_size: Tensor,
         bc2_sqrt: Tensor, obs: Tensor, nbr: Tensor, actions: Tensor, target: Tensor,
         *uniforms: Tensor,
-    ) -> tuple[Tensor, Tensor]:
+    ) -> Tensor:
         beta1, beta2 = self.adam.betas
         masks = None
         if uniforms and uniforms[0] is not None:
@@ -263,7 +263,7 @@ class FusedGATUpdate:
         exp_avg_sq.mul_(beta2).addcmul_(grad, grad, value=1 - beta2)
         denom = (exp_avg_sq.sqrt() / bc2_sqrt).add_(self.adam.eps)
         flat.sub_(step_size * exp_avg / denom)
-        return loss, grad
+        return loss
 
     @torch.no_grad()
     def __call__(
@@ -289,12 +289,11 @@ class FusedGATUpdate:
             drawn = self.block_uniforms(1, b, n)
             uniforms = None if drawn is None else [u[0] for u in drawn]
         step_size, bc2_sqrt = self.adam.scalars()
-        loss, _ = self._update(
+        return self._update(
             self.flat.data, self.adam.exp_avg, self.adam.exp_avg_sq,
             torch.tensor(step_size), torch.tensor(bc2_sqrt), obs, nbr, actions, target,
             *(uniforms if uniforms is not None else (None,)),
         )
-        return loss
 
     def _q_eager(self, flat: Tensor, obs: Tensor, nbr: Tensor) -> Tensor:
         return self.step_fn.q_values(self._views(flat), obs, self._index(nbr))
