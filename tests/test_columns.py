@@ -70,7 +70,8 @@ def test_every_field_has_description_and_unit():
 
 def test_required_identity_columns():
     ident = ["task", "variant", "seed", "k", "layers", "aggregator", "n_train"]
-    assert EVAL_SCHEMA.names[:10] == ident + ["n_agents", "episode", "episode_seed"]
+    assert EVAL_SCHEMA.names[:12] == ident + ["n_agents", "episode", "episode_seed", "start_x",
+                                              "start_y"]
     assert TRAIN_SCHEMA.names == ident + [
         "episode", "collective_return", "td_loss", "epsilon", "env_steps", "grad_steps",
         "wall_seconds", "val_return",
@@ -79,7 +80,7 @@ def test_required_identity_columns():
         "task", "variant", "seed", "n_agents", "episode", "step", "agent", "x", "y"
     ]
     assert POSITIONS_SCHEMA.field("x").type == pa.float32()
-    assert tuple(EVAL_SCHEMA.names[10:]) == METRIC_COLUMNS
+    assert tuple(EVAL_SCHEMA.names[12:]) == METRIC_COLUMNS
 
 
 def test_to_table_rejects_missing_and_extra_columns():

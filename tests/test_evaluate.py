@@ -9,7 +9,7 @@ import torch
 from swarmscale.aggregate import aggregate
 from swarmscale.checkpoint import CheckpointError, save_policy
 from swarmscale.columns import EVAL_SCHEMA, POSITIONS_SCHEMA, SchemaError
-from swarmscale.config import load_config, validate_config
+from swarmscale.config import ConfigError, load_config, validate_config
 from swarmscale.evaluate import episode_seeds, evaluate
 from swarmscale.io import read_metadata
 from swarmscale.model import GraphQNetwork
@@ -60,7 +60,7 @@ def test_outputs_schema_and_values(study, policy, tmp_path):
     assert len(df) == EPISODES
     assert (df.task == "obstacle_avoidance").all() and (df.variant == "dgql").all()
     assert (df.n_agents == 5).all() and (df.k == 5).all() and (df.aggregator == "gat").all()
-    assert df.episode_seed.tolist() == episode_seeds(study.evaluate.seed, 5, EPISODES)
+    assert df.episode_seed.tolist() == episode_seeds(study.evaluate.seed, EPISODES)
     assert df.obstacle_contacts.notna().all()
     pos = pq.read_table(tmp_path / "positions.parquet")
     assert pos.schema.names == POSITIONS_SCHEMA.names
@@ -150,7 +150,31 @@ def test_aggregate(study, policy, tmp_path):
 
 
 def test_episode_seed_formula():
-    assert episode_seeds(1_000_000, 15, 3) == [1_150_000, 1_150_001, 1_150_002]
+    assert episode_seeds(1_000_000, 3) == [1_000_000, 1_000_001, 1_000_002]
+    with pytest.raises(ConfigError, match="evaluate.episodes"):
+        episode_seeds(1_000_000, 0)
+
+
+def test_episodes_are_paired_across_sizes(study, tmp_path):
+    """Episode e starts from the same centre at every N; the grid around it has N agents."""
+    from swarmscale.evaluate import evaluate_sizes
+    from swarmscale.tasks import grid_offsets, start_centre
+
+    outs = {n: tuple(outputs(tmp_path / str(n)).values()) for n in (4, 9)}
+    frames = evaluate_sizes(study, "go_to_position", "greedy", 0, outs, None)
+    a, b = frames[4], frames[9]
+    assert a.episode_seed.tolist() == b.episode_seed.tolist()
+    assert a[["start_x", "start_y"]].to_numpy().tolist() == b[["start_x", "start_y"]].to_numpy(
+    ).tolist()
+    assert a.start_x.nunique() == EPISODES  # the episodes differ from each other
+    task = study.task_configs["go_to_position"]
+    c0 = start_centre(task, int(a.episode_seed[0]))
+    assert c0.tolist() == pytest.approx([a.start_x[0], a.start_y[0]])
+    # the recorded start state is the N-agent grid laid around that centre
+    pos = pd.read_parquet(outs[9][1])
+    first = pos[(pos.episode == 0) & (pos.step == 0)].sort_values("agent")[["x", "y"]].to_numpy()
+    expected = (c0 + grid_offsets(9, task.spacing)).numpy()
+    assert first == pytest.approx(expected, abs=1e-6)
 
 
 def test_evaluate_sizes_equals_one_job_per_size(study, policy, tmp_path):

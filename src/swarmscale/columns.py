@@ -65,8 +65,13 @@ EVAL_SCHEMA = pa.schema(
         _field("n_agents", pa.int64(), "agents", "Evaluation swarm size N."),
         _field("episode", pa.int64(), "-", "Evaluation episode index e within the job, 0-based."),
         _field("episode_seed", pa.int64(), "-",
-               "Seed of the episode's start state: evaluate.seed + 10000 N + e (the same for "
-               "every variant and seed at a given task, N and e)."),
+               "Seed of the episode's start state: evaluate.seed + e (the same for every "
+               "variant, seed and swarm size N at a given task and e)."),
+        _field("start_x", pa.float64(), "m",
+               "x of the swarm's start centre (the N-agent grid is laid around it); a function "
+               "of the task and episode_seed only, so one value per (task, episode) at every N."),
+        _field("start_y", pa.float64(), "m",
+               "y of the swarm's start centre; one value per (task, episode) at every N."),
         _field("terminal_distance", pa.float64(), "m",
                "Mean over agents of the distance to the goal after the last step, "
                "(1/N) sum_i ‖p_i^T - g‖ (Section 5.2)."),
@@ -112,7 +117,9 @@ TRAIN_SCHEMA = pa.schema(
                "Reward summed over agents and steps of the training episode (with exploration)."),
         _field("td_loss", pa.float64(), "reward^2",
                "Mean TD loss (the loss minimised by swarmscale.train) over the gradient steps "
-               "taken during the episode; NaN before learning starts."),
+               "taken while the episode's batch of train.num_envs concurrent episodes was "
+               "collected: one value shared by the episodes of that batch, not a per-episode "
+               "value; NaN before learning starts."),
         _field("epsilon", pa.float64(), "probability",
                "Exploration rate of the episode, max(eps_min, eps_start exp(-eps_decay e))."),
         _field("env_steps", pa.int64(), "steps",

@@ -10,11 +10,16 @@ and writes three files:
   ``evaluate.record_episodes`` episodes, :data:`~swarmscale.columns.POSITIONS_SCHEMA`;
 * ``trajectories.mcap``: every episode, for Foxglove (:mod:`swarmscale.trajectories`).
 
-Episode seeds: episode ``e`` at size ``N`` starts from the seed
-``evaluate.seed + EPISODE_SEED_STRIDE * N + e`` (:func:`episode_seeds`),
-whatever the variant and training seed, so every policy of a task meets the
-same start states at a given (N, e). Start states do not depend on the task
-name either, only on the task's spawn distribution.
+Episode seeds: episode ``e`` starts from the seed ``evaluate.seed + e``
+(:func:`episode_seeds`) at every swarm size N, whatever the variant and
+training seed. The seed fixes the swarm's start centre
+(:func:`swarmscale.tasks.start_centre`); the square grid of N agents is laid
+around it. So every policy of a task meets the same start states at a given
+(N, e), and episode ``e`` starts from the same centre at every N: a
+difference between sizes is the swarm size's, not a different draw of start
+states (the comparison over N is paired). The centre is stored in every row
+(``start_x``, ``start_y``). Start states do not depend on the task name
+either, only on the task's spawn distribution.
 
 :func:`evaluate_sizes` (several sizes of one policy) and
 :func:`evaluate_group` (several seeds and sizes of one variant, all seeds of a
@@ -48,26 +53,23 @@ from swarmscale.config import BASELINES, ConfigError, EvalConfig, RunConfig, Stu
 from swarmscale.env import SwarmEnv
 from swarmscale.io import provenance, sha256_file
 from swarmscale.metrics import episode_metrics
+from swarmscale.tasks import start_centre
 from swarmscale.trajectories import write_trajectories
 
 log = logging.getLogger(__name__)
 
-EPISODE_SEED_STRIDE = 10_000
-"""Seeds reserved per swarm size: episode e at size N has seed base + stride * N + e."""
+def episode_seeds(base: int, episodes: int) -> list[int]:
+    """Start-state seeds of a job's episodes: ``base + e`` for ``e < episodes``.
 
-
-def episode_seeds(base: int, n_agents: int, episodes: int) -> list[int]:
-    """Start-state seeds of a job's episodes (the same for every variant and seed).
+    The same at every swarm size, for every variant and training seed: episode
+    ``e`` is paired across N and across policies.
 
     Raises:
-        ConfigError: If ``episodes`` exceeds :data:`EPISODE_SEED_STRIDE` (seeds
-            of neighbouring sizes would overlap).
+        ConfigError: If ``episodes`` is not positive.
     """
-    if episodes > EPISODE_SEED_STRIDE:
-        raise ConfigError(
-            f"evaluate.episodes: at most {EPISODE_SEED_STRIDE} per job, got {episodes}"
-        )
-    return [int(base) + EPISODE_SEED_STRIDE * int(n_agents) + e for e in range(episodes)]
+    if int(episodes) < 1:
+        raise ConfigError(f"evaluate.episodes: must be >= 1, got {episodes}")
+    return [int(base) + e for e in range(int(episodes))]
 
 
 @torch.no_grad()
@@ -198,14 +200,16 @@ def identity(run: RunConfig) -> dict[str, Any]:
 
 
 def episodes_frame(
-    run: RunConfig, n_agents: int, seeds: list[int], metrics: dict[str, Tensor]
+    run: RunConfig, task: TaskConfig, n_agents: int, seeds: list[int], metrics: dict[str, Tensor]
 ) -> pd.DataFrame:
-    """One EVAL_SCHEMA row per episode."""
+    """One EVAL_SCHEMA row per episode of ``task`` (the task played, which sets the centres)."""
     b = len(seeds)
     cols: dict[str, Any] = {k: [v] * b for k, v in identity(run).items()}
     cols["n_agents"] = [int(n_agents)] * b
     cols["episode"] = list(range(b))
     cols["episode_seed"] = list(seeds)
+    centres = torch.stack([start_centre(task, s) for s in seeds]).numpy().astype(np.float64)
+    cols["start_x"], cols["start_y"] = centres[:, 0], centres[:, 1]
     for name, values in metrics.items():
         cols[name] = values.numpy()
     return pd.DataFrame(cols)
@@ -321,7 +325,7 @@ def evaluate_group(
         raise ValueError(f"policy_paths: no entry for seed(s) {missing}")
     ev: EvalConfig = study.evaluate
     sizes = sorted({n for _, n in keys})
-    seeds = {n: episode_seeds(ev.seed, n, ev.episodes) for n in sizes}
+    seeds = {n: episode_seeds(ev.seed, ev.episodes) for n in sizes}
     resolved = {
         s: resolve_policy(study, task, variant, s, policy_paths[s])
         for s in sorted({s for s, _ in keys})
@@ -349,7 +353,7 @@ def evaluate_group(
             _, run, extra = resolved[s]
             pos, rew = positions[:, j * e:(j + 1) * e], rewards[:, j * e:(j + 1) * e]
             metrics = episode_metrics(pos, rew, task_cfg, ev)
-            episodes = episodes_frame(run, n, seeds[n], metrics)
+            episodes = episodes_frame(run, task_cfg, n, seeds[n], metrics)
             _write_outputs(run, task_cfg, ev, n, seeds[n], pos.contiguous(), episodes, extra,
                            outs[(s, n)])
             results[(s, n)] = episodes

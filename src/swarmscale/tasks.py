@@ -50,6 +50,22 @@ def grid_offsets(n_agents: int, spacing: float) -> Tensor:
     return torch.stack([col, row], dim=-1) * spacing
 
 
+def start_centre(task: TaskConfig, seed: int) -> Tensor:
+    """Swarm start centre of the episode with start-state seed ``seed``.
+
+    ``spawn_center + spawn_std * z`` with ``z ~ N(0, I_2)`` drawn from a
+    :class:`torch.Generator` seeded by ``seed`` alone. The swarm size plays no
+    part: the same seed puts the centre of a 15- and of a 30-agent grid on the
+    same point, which is what pairs evaluation episodes across N.
+
+    Shapes:
+        output: (2,) float32
+    """
+    gen = torch.Generator().manual_seed(int(seed))
+    noise = torch.randn(2, generator=gen) * task.spawn_std
+    return torch.tensor(task.spawn_center, dtype=torch.float32) + noise
+
+
 def goal_distance(pos: Tensor, goal: Tensor) -> Tensor:
     """Euclidean distance of each agent to the goal.
 
@@ -137,7 +153,7 @@ class SwarmScenario(BaseScenario):
         return world
 
     def spawn_centres(self, env_indices: Sequence[int]) -> Tensor:
-        """Start centre of each environment, from its episode seed.
+        """Start centre of each environment, from its episode seed (:func:`start_centre`).
 
         Shapes:
             output: (len(env_indices), 2)
@@ -145,11 +161,10 @@ class SwarmScenario(BaseScenario):
         out = []
         for i in env_indices:
             if self.episode_seeds is not None:
-                gen = torch.Generator().manual_seed(int(self.episode_seeds[i]))
+                out.append(start_centre(self.task, int(self.episode_seeds[i])))
             else:
-                gen = self._fallback
-            noise = torch.randn(2, generator=gen) * self.task.spawn_std
-            out.append(self.spawn_center.cpu() + noise)
+                noise = torch.randn(2, generator=self._fallback) * self.task.spawn_std
+                out.append(self.spawn_center.cpu() + noise)
         return torch.stack(out).to(self.world.device)
 
     def reset_world_at(self, env_index: int | None = None) -> None:
