@@ -154,3 +154,23 @@ def test_smoke_config_validates():
     study = validate_config(load_config(["config/config.yaml", "config/smoke.yaml"]))
     assert study.train.episodes < 100
     assert len(study.ablation_variants) >= 1
+
+
+@pytest.mark.parametrize("path, value, needle", [
+    (("evaluate", "seed"), 900_004, "validation seeds"),       # inside validation's range
+    (("evaluate", "seed"), 10_000_500, "train seeds"),          # inside seed 0's training range
+    (("train", "validation_seed"), 999_995, "evaluation seeds"),  # reaches into evaluate.seed
+])
+def test_overlapping_seed_ranges_are_rejected(paper_cfg, path, value, needle):
+    cfg = copy.deepcopy(paper_cfg)
+    cfg[path[0]][path[1]] = value
+    with pytest.raises(ConfigError, match="seed ranges overlap") as err:
+        validate_config(cfg)
+    assert needle in str(err.value)
+
+
+def test_seed_ranges_of_the_paper_config_are_disjoint(paper_cfg):
+    ranges = validate_config(paper_cfg).seed_ranges()
+    assert ranges["evaluation"][0][:2] == (1_000_000, 1_000_032)
+    assert ranges["validation"][0][:2] == (900_000, 900_008)
+    assert (10_000_000, 10_001_000) in [r[:2] for r in ranges["train"]]

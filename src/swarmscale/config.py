@@ -36,6 +36,11 @@ AGGREGATORS = ("gat", "gcn", "sage", "mean", "max", "sum", "none")
 BASELINES = ("random", "greedy")
 """Non-learned policies evaluated as variants (see :mod:`swarmscale.baselines`)."""
 
+TRAIN_SEED_BASE = 10_000_000
+"""First training start-state seed: episode e of seed s starts from BASE + SEEDS_PER_RUN s + e."""
+SEEDS_PER_RUN = 100_000
+"""Start-state seeds reserved per training seed (the most episodes one run may have)."""
+
 
 class ConfigError(ValueError):
     """A configuration value is invalid; the message names the offending key."""
@@ -387,7 +392,56 @@ class StudyConfig:
         )
         for name in overrides:  # resolve every variant once so bad overrides fail now
             self.resolve(name)
+        self._check_seed_ranges()
         return self
+
+    def seed_ranges(self) -> dict[str, list[tuple[int, int, str]]]:
+        """Half-open ranges ``[lo, hi)`` of the start-state seeds each stage uses.
+
+        Returns:
+            ``{"train": [...], "validation": [...], "evaluation": [...]}``, each
+            range with the config keys it comes from.
+        """
+        out: dict[str, list[tuple[int, int, str]]] = {"train": [], "validation": [],
+                                                      "evaluation": []}
+        variants = dict.fromkeys([*self.variants, *self.ablation_variants])
+        for v in variants:
+            _, tr = self.resolve(v)
+            seeds = self.seeds if v in self.variants else self.ablation_seeds
+            for s in seeds:
+                lo = TRAIN_SEED_BASE + SEEDS_PER_RUN * int(s)
+                out["train"].append((lo, lo + tr.episodes,
+                                     f"training seed {s} of variant {v} ({tr.episodes} episodes)"))
+            lo = tr.validation_seed
+            out["validation"].append((lo, lo + tr.validation_episodes,
+                                      f"train.validation_seed/validation_episodes of variant {v}"))
+        ev = self.evaluate
+        out["evaluation"].append((ev.seed, ev.seed + ev.episodes, "evaluate.seed/episodes"))
+        return out
+
+    def _check_seed_ranges(self) -> None:
+        """Training, validation and evaluation must never share a start state."""
+        for v in dict.fromkeys([*self.variants, *self.ablation_variants]):
+            episodes = self.resolve(v)[1].episodes
+            if episodes > SEEDS_PER_RUN:
+                raise ConfigError(f"train.episodes: at most {SEEDS_PER_RUN} per run (the seed "
+                                  f"block of one training seed), got {episodes} for variant {v}")
+        bad = [s for s in (*self.seeds, *self.ablation_seeds) if int(s) < 0]
+        if bad:
+            raise ConfigError(f"study.seeds/ablations.seeds: training seeds must be >= 0, "
+                              f"got {bad}")
+        ranges = self.seed_ranges()
+        stages = list(ranges)
+        for i, a in enumerate(stages):
+            for b in stages[i + 1:]:
+                for lo1, hi1, what1 in ranges[a]:
+                    for lo2, hi2, what2 in ranges[b]:
+                        if lo1 < hi2 and lo2 < hi1:
+                            raise ConfigError(
+                                f"seed ranges overlap: {a} seeds [{lo1}, {hi1}) ({what1}) and "
+                                f"{b} seeds [{lo2}, {hi2}) ({what2}) would share start states; "
+                                "move evaluate.seed or train.validation_seed"
+                            )
 
     def resolve(self, variant: str) -> tuple[ModelConfig, TrainConfig]:
         """Apply a variant's overrides to the default model and train configs."""

@@ -67,7 +67,7 @@ import torch.nn.functional as F
 from torch import Tensor
 
 from swarmscale.checkpoint import save_policy
-from swarmscale.config import RunConfig
+from swarmscale.config import SEEDS_PER_RUN, TRAIN_SEED_BASE, RunConfig
 from swarmscale.dense import GATTDStep, dense_q
 from swarmscale.env import SwarmEnv
 from swarmscale.graph import knn_neighbours, neighbours_to_edge_index
@@ -79,10 +79,6 @@ from swarmscale.tasks import ACTION_FORCES, SwarmScenario, goal_distance
 
 log = logging.getLogger(__name__)
 
-TRAIN_SEED_BASE = 10_000_000
-"""Training episode seeds start here (validation: 900_000 + v; evaluation: 1_000_000 + ...)."""
-SEEDS_PER_RUN = 100_000
-"""Episode-seed block of one training seed (max episodes per run)."""
 
 CURVE_COLUMNS = (
     "task", "variant", "seed", "k", "layers", "aggregator", "n_train", "episode",
