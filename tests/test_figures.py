@@ -87,3 +87,51 @@ def test_fit_cost_one_fit_per_method(tmp_path):
     assert swarm["fit_a"] == pytest.approx(6e-9, rel=1e-6)
     _assert_written(figures.fig1_cost(b.drop(columns=["fit_a", "fit_b", "fit_r2"]),
                                       tmp_path / "cost"))
+
+
+def _capture(monkeypatch):
+    """Keep the figure a figure function draws (it is closed after saving otherwise)."""
+    drawn = []
+    real = figures._save
+
+    def keep(fig, stem):
+        drawn.append(fig)
+        return real(fig, stem)
+
+    monkeypatch.setattr(figures, "_save", keep)
+    return drawn
+
+
+def test_zero_shot_draws_main_baselines_and_the_computed_packing_floor(tables, tmp_path,
+                                                                        monkeypatch):
+    from swarmscale.packing import packing_floor
+
+    drawn = _capture(monkeypatch)
+    ev = pd.concat([tables["eval"], tables["eval"][tables["eval"]["variant"] == "dgql"]
+                    .assign(variant="k3")])  # an ablation variant: not in this figure
+    config = {"env": {"agent_radius": 0.05}, "report": {"seed": 1, "n_boot": 20},
+              "study": {"variants": ["dgql"], "baselines": ["random", "greedy"]}}
+    figures.render("fig_zero_shot", {"eval": ev}, tmp_path / "zs", config)
+    (fig,) = drawn
+    labels = {ln.get_label(): (ax, ln) for ax in fig.axes for ln in ax.get_lines()
+              if not ln.get_label().startswith("_")}
+    assert {lab.split(" (")[0] for lab in labels} == {"dgql", "greedy", "random",
+                                                      "packing floor"}
+    floor = [ln for lab, (_, ln) in labels.items() if lab.startswith("packing floor")]
+    for ln in floor:  # one per task panel (same label, the legend keeps one)
+        x, y = ln.get_data()
+        assert list(y) == pytest.approx([packing_floor(int(n), 0.05) for n in x])
+    # random sits alone in the strip above the broken axis, so it cannot squeeze the rest
+    random_ax = next(ax for lab, (ax, _) in labels.items() if lab.startswith("random"))
+    assert [ln.get_label().split(" (")[0] for ln in random_ax.get_lines()
+            if not ln.get_label().startswith("_")] == ["random"]
+    assert not any(lg for ax in fig.axes for lg in [ax.get_legend()] if lg is not None)
+    assert len(fig.legends) == 1  # one legend, below the panels
+
+
+def test_variant_colors_are_distinct_and_stable():
+    names = ["dgql", "greedy", "random", "gcn", "sage", "mean", "max", "sum", "mlp", "k1", "k3",
+             "k8", "layers2", "layers3"]
+    colors = figures.variant_colors(names)
+    assert len({str(c) for c in colors.values()}) == len(names)
+    assert figures.variant_colors(["k1", "dgql"])["dgql"] == colors["dgql"]

@@ -20,6 +20,7 @@ import matplotlib
 matplotlib.use("Agg")
 
 import matplotlib.pyplot as plt  # noqa: E402
+import matplotlib.ticker  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 from matplotlib.patches import Circle  # noqa: E402
@@ -365,6 +366,7 @@ def fig5_scaling_boxplots(
     eval_df: pd.DataFrame,
     out_stem: str | Path,
     variant: str = PAPER_VARIANT,
+    agent_radius: float | None = None,
     style: str | Path | None = None,
 ) -> list[Path]:
     """eval_df: one row per evaluation episode; Figure 5, box plots over seeds per N.
@@ -373,12 +375,14 @@ def fig5_scaling_boxplots(
     distance, and obstacle collisions per episode for Obstacle Avoidance, both
     the paper's count (``obstacle_collisions``) and the contact count
     (``obstacle_contacts``). Each box holds one value per training seed: the
-    seed's mean over its evaluation episodes at that N.
+    seed's mean over its evaluation episodes at that N. The distance panels
+    draw the packing floor of N agent discs (:func:`packing_floor_curve`).
 
     Args:
         eval_df: Evaluation table.
         out_stem: Output path without suffix.
         variant: Variant to plot.
+        agent_radius: Agent disc radius in metres for the packing floor (None: no floor).
         style: Matplotlib style file.
 
     Returns:
@@ -387,7 +391,7 @@ def fig5_scaling_boxplots(
     """
     df = eval_df if _empty(eval_df) else eval_df[eval_df["variant"] == variant]
     with _style(style):
-        fig, axes = plt.subplots(1, 3, figsize=(11, 3.2))
+        fig, axes = plt.subplots(1, 3, figsize=(11, 3.6), layout="constrained")
         panels = [("go_to_position", "terminal_distance"),
                   ("obstacle_avoidance", "terminal_distance")]
         for ax, (task, metric) in zip(axes[:2], panels, strict=True):
@@ -398,6 +402,10 @@ def fig5_scaling_boxplots(
             per_seed = sub.groupby(["seed", "n_agents"], as_index=False)[metric].mean()
             sizes = sorted(per_seed["n_agents"].unique())
             _boxes(ax, per_seed, metric, sizes)
+            if agent_radius is not None:
+                ax.plot(range(len(sizes)), packing_floor_curve(sizes, agent_radius), color="0.35",
+                        linestyle="none", marker="_", markersize=11, markeredgewidth=1.6,
+                        label=f"packing floor (N discs of r = {agent_radius:g} m)")
             ax.set_title(f"{TASK_LABELS[task]} ({_plural(per_seed['seed'].nunique(), 'seed')})")
             ax.set_xlabel("swarm size N")
             ax.set_ylabel("terminal mean distance to goal (m)")
@@ -417,11 +425,14 @@ def fig5_scaling_boxplots(
                          "obstacle_contacts": "contact count"}[c]
                 _boxes(ax, per_seed, c, sizes, offset=off, width=width * 0.9, color=f"C{i + 1}",
                        label=label)
-            ax.legend(loc="upper left")
             ax.set_title("Obstacle Avoidance: obstacle collisions")
             ax.set_xlabel("swarm size N")
             ax.set_ylabel("collisions per episode")
-        fig.tight_layout()
+        handles: dict[str, Any] = {}
+        for ax in axes:
+            for h, lab in zip(*ax.get_legend_handles_labels(), strict=True):
+                handles.setdefault(lab, h)
+        _legend_below(fig, handles)
         return _save(fig, out_stem)
 
 
@@ -563,34 +574,133 @@ def _iqm_curve(df: pd.DataFrame, metric: str, rng: np.random.Generator, n_boot: 
     return pd.DataFrame(rows, columns=["n_agents", "iqm", "lo", "hi"])
 
 
-def _iqm_panel(ax, df, variants, metric, rng, n_boot, n_train) -> int:
-    drawn = 0
-    for i, v in enumerate(variants):
+FIXED_COLORS = {PAPER_VARIANT: "#0072B2", "greedy": "black", "random": "0.55"}
+"""Colours that mean the same variant in every figure."""
+
+
+def variant_colors(variants: Iterable[str]) -> dict[str, Any]:
+    """One colour per variant, none repeated within a figure.
+
+    ``dgql``, ``greedy`` and ``random`` keep :data:`FIXED_COLORS`; the other
+    variants take, in order, the remaining colour-blind-safe colours of the
+    committed style's cycle, then tab20.
+    """
+    cycle = [c["color"] for c in plt.rcParams["axes.prop_cycle"]] or []
+    fixed = {matplotlib.colors.to_hex(c) for c in FIXED_COLORS.values()}
+    free = [c for c in cycle if matplotlib.colors.to_hex(c) not in fixed]
+    free += [matplotlib.colors.to_hex(c) for c in plt.get_cmap("tab20").colors]
+    out: dict[str, Any] = {}
+    for v in dict.fromkeys(variants):
+        if v in FIXED_COLORS:
+            out[v] = FIXED_COLORS[v]
+        else:
+            out[v] = free[len([k for k in out if k not in FIXED_COLORS]) % len(free)]
+    return out
+
+
+def packing_floor_curve(sizes: Sequence[int], agent_radius: float) -> np.ndarray:
+    """sizes: (n_sizes,) -> (n_sizes,) :func:`swarmscale.packing.packing_floor` at each N."""
+    from swarmscale.packing import packing_floor
+
+    return np.array([packing_floor(int(n), agent_radius) for n in sizes])
+
+
+def _draw_curve(ax, curve: pd.DataFrame, color, label: str, dashed: bool) -> None:
+    ax.plot(curve["n_agents"], curve["iqm"], "--" if dashed else "-", marker="o", color=color,
+            label=label, markersize=3)
+    ax.fill_between(curve["n_agents"], curve["lo"], curve["hi"], color=color, alpha=0.18,
+                    linewidth=0)
+
+
+def _size_markers(ax, n_train: int, label: bool = True) -> None:
+    for x, lab in ((n_train, "N_train"), (2 * n_train, "2 x N_train")):
+        ax.axvline(x, color="0.5", linestyle=":", linewidth=1)
+        if label:
+            ax.text(x, 0.98, f" {lab}", transform=ax.get_xaxis_transform(), fontsize=7,
+                    va="top", color="0.4")
+
+
+def _curves(df, variants, metric, rng, n_boot) -> dict[str, tuple[pd.DataFrame, int]]:
+    out = {}
+    for v in variants:
         sub = df[df["variant"] == v]
         if _empty(sub) or metric not in sub:
             continue
         curve = _iqm_curve(sub, metric, rng, n_boot)
-        if curve.empty:
+        if not curve.empty:
+            out[v] = (curve, int(sub["seed"].nunique()))
+    return out
+
+
+def _zero_shot_axes(fig, spec, off_scale: bool):
+    """One panel, or a broken-axis pair (top: off-scale curves, bottom: the rest)."""
+    if not off_scale:
+        return None, fig.add_subplot(spec)
+    sub = spec.subgridspec(2, 1, height_ratios=[1, 3], hspace=0.08)
+    top = fig.add_subplot(sub[0])
+    bottom = fig.add_subplot(sub[1], sharex=top)
+    top.spines["bottom"].set_visible(False)
+    top.tick_params(axis="x", bottom=False, labelbottom=False)
+    kw = dict(marker=[(-1, -0.5), (1, 0.5)], markersize=8, linestyle="none", color="0.3",
+              mec="0.3", mew=1, clip_on=False)
+    top.plot([0], [0], transform=top.transAxes, **kw)
+    bottom.plot([0], [1], transform=bottom.transAxes, **kw)
+    return top, bottom
+
+
+def _zero_shot_panels(
+    fig, specs, df: pd.DataFrame, tasks: Sequence[str], variants: Sequence[str], metric: str,
+    rng: np.random.Generator, n_boot: int, n_train: int, agent_radius: float | None,
+    title: str,
+) -> dict[str, Any]:
+    """Draw one zero-shot panel per task; return the legend handles by label."""
+    colors = variant_colors(variants)
+    handles: dict[str, Any] = {}
+    for spec, task in zip(specs, tasks, strict=True):
+        sub = df[df["task"] == task] if not _empty(df) else df
+        curves = {} if _empty(sub) else _curves(sub, variants, metric, rng, n_boot)
+        off = [v for v in curves if v == "random"]
+        top, ax = _zero_shot_axes(fig, spec, bool(off) and len(curves) > len(off))
+        if not curves:
+            _note(ax, f"no {metric} for {task}")
             continue
-        style = "--" if v in BASELINES else "-"
-        ax.plot(curve["n_agents"], curve["iqm"], style, marker="o", color=f"C{i}",
-                label=f"{v} ({_plural(sub['seed'].nunique(), 'seed')})")
-        ax.fill_between(curve["n_agents"], curve["lo"], curve["hi"], color=f"C{i}", alpha=0.2,
-                        linewidth=0)
-        drawn += 1
-    for x, lab in ((n_train, "N_train"), (2 * n_train, "2 x N_train")):
-        ax.axvline(x, color="0.5", linestyle=":", linewidth=1)
-        ax.text(x, 0.01, f" {lab}", transform=ax.get_xaxis_transform(), fontsize=7,
-                va="bottom", color="0.4")
-    return drawn
+        for v, (curve, n_seeds) in curves.items():
+            target = top if (top is not None and v in off) else ax
+            label = f"{v} ({_plural(n_seeds, 'seed')})"
+            _draw_curve(target, curve, colors[v], label, dashed=v in BASELINES)
+        sizes = sorted(set().union(*[set(c["n_agents"]) for c, _ in curves.values()]))
+        if agent_radius is not None and metric == "terminal_distance":
+            ax.plot(sizes, packing_floor_curve(sizes, agent_radius), color="0.35",
+                    linestyle=(0, (1, 1.5)), linewidth=1.5,
+                    label=f"packing floor (N discs of r = {agent_radius:g} m)")
+        _size_markers(ax, n_train)
+        if top is not None:
+            _size_markers(top, n_train, label=False)
+            top.set_title(f"{TASK_LABELS.get(task, task)}: {title}")
+        else:
+            ax.set_title(f"{TASK_LABELS.get(task, task)}: {title}")
+        ax.set_xlabel("swarm size N")
+        ax.set_ylabel(f"{metric} IQM (95% CI)")
+        ax.xaxis.set_major_locator(matplotlib.ticker.MaxNLocator(integer=True))
+        if top is not None:
+            top.set_ylabel("off scale", fontsize=7, color="0.4")
+        for a in (ax, top):
+            if a is None:
+                continue
+            for h, lab in zip(*a.get_legend_handles_labels(), strict=True):
+                handles.setdefault(lab, h)
+    return handles
 
 
-def _ordered_variants(df: pd.DataFrame, variants: Iterable[str] | None) -> list[str]:
+def _legend_below(fig, handles: Mapping[str, Any]) -> None:
+    if handles:
+        fig.legend(list(handles.values()), list(handles), loc="outside lower center",
+                   ncol=min(len(handles), 4), frameon=False)
+
+
+def _main_and_baselines(df: pd.DataFrame) -> list[str]:
     present = list(dict.fromkeys(df["variant"]))
-    if variants is not None:
-        return [v for v in variants if v in present]
-    first = [v for v in (PAPER_VARIANT, *BASELINES) if v in present]
-    return first + sorted(v for v in present if v not in first)
+    return [v for v in (PAPER_VARIANT, "greedy", "random") if v in present]
 
 
 def fig_zero_shot(
@@ -601,14 +711,21 @@ def fig_zero_shot(
     n_train: int | None = None,
     metric: str = "terminal_distance",
     variants: Sequence[str] | None = None,
+    agent_radius: float | None = None,
     style: str | Path | None = None,
 ) -> list[Path]:
-    """eval_df: one row per evaluation episode; IQM of the metric vs N per variant.
+    """eval_df: one row per evaluation episode; IQM of the metric vs N, main variants and baselines.
 
-    One panel per task; per variant the interquartile mean over all (seed,
-    episode) values at each N, with a 95% seed-level bootstrap CI (whole seeds
+    One panel per task: the main variant(s), the greedy baseline (dashed) and,
+    for the terminal distance, the packing floor
+    (:func:`swarmscale.packing.packing_floor` of N agent discs, computed for
+    each N). The random baseline, an order of magnitude above the rest, is
+    drawn in a strip above a broken axis, so that the learned policies keep the
+    panel's height. Per variant: the interquartile mean over all (seed,
+    episode) values at each N with a 95% seed-level bootstrap CI (whole seeds
     resampled, :func:`swarmscale.stats.iqm_bootstrap_ci`); dotted lines at
-    N_train and 2 x N_train. Baselines are dashed.
+    N_train and 2 x N_train; the legend below the panels. Ablation variants
+    have their own figures (:func:`fig_ablation`).
 
     Args:
         eval_df: Evaluation table.
@@ -617,7 +734,8 @@ def fig_zero_shot(
         n_boot: Bootstrap replicates.
         n_train: Training swarm size (default: the ``n_train`` column, else 10).
         metric: Column to plot.
-        variants: Variants in plotting order (default: dgql, baselines, others).
+        variants: Variants in plotting order (default: dgql, greedy, random as present).
+        agent_radius: Agent disc radius in metres for the packing floor (None: no floor).
         style: Matplotlib style file.
 
     Returns:
@@ -626,23 +744,17 @@ def fig_zero_shot(
     """
     tasks = _tasks(eval_df)
     with _style(style):
-        fig, axes = plt.subplots(1, len(tasks), figsize=(4.2 * len(tasks), 3.2), squeeze=False)
+        fig = plt.figure(figsize=(4.4 * len(tasks), 3.8), layout="constrained")
+        specs = list(fig.add_gridspec(1, len(tasks)))
         if _empty(eval_df):
-            for ax in axes[0]:
-                _note(ax, "no evaluation rows")
+            for spec in specs:
+                _note(fig.add_subplot(spec), "no evaluation rows")
             return _save(fig, out_stem)
         nt = n_train or _n_train(eval_df)
-        order = _ordered_variants(eval_df, variants)
-        for ax, task in zip(axes[0], tasks, strict=True):
-            sub = eval_df[eval_df["task"] == task]
-            if not _iqm_panel(ax, sub, order, metric, rng, n_boot, nt):
-                _note(ax, f"no {metric} for {task}")
-                continue
-            ax.set_title(f"{TASK_LABELS.get(task, task)}: zero-shot scaling")
-            ax.set_xlabel("swarm size N")
-            ax.set_ylabel(f"{metric} IQM (95% CI)")
-            ax.legend(loc="best")
-        fig.tight_layout()
+        order = list(variants) if variants is not None else _main_and_baselines(eval_df)
+        handles = _zero_shot_panels(fig, specs, eval_df, tasks, order, metric, rng, n_boot, nt,
+                                    agent_radius, "zero-shot scaling")
+        _legend_below(fig, handles)
         return _save(fig, out_stem)
 
 
@@ -655,13 +767,16 @@ def fig_ablation(
     n_train: int | None = None,
     metric: str = "terminal_distance",
     base: str = PAPER_VARIANT,
+    agent_radius: float | None = None,
     style: str | Path | None = None,
 ) -> list[Path]:
     """eval_df: one row per evaluation episode; IQM vs N per variant for each ablation group.
 
-    One row of panels per group (columns: tasks); each panel shows ``base``
-    and the group's variants. Variants absent from the data are skipped and
-    named in the panel's note.
+    One row of panels per group (columns: tasks); each panel shows ``base``,
+    the group's variants (one colour each, :func:`variant_colors`), the greedy
+    baseline when evaluated (dashed: the negative control) and the packing
+    floor; the legend sits below the panels. Variants absent from the data
+    are skipped and named in the panel's title.
 
     Args:
         eval_df: Evaluation table.
@@ -672,6 +787,7 @@ def fig_ablation(
         n_train: Training swarm size.
         metric: Column to plot.
         base: Reference variant drawn in every panel.
+        agent_radius: Agent disc radius in metres for the packing floor (None: no floor).
         style: Matplotlib style file.
 
     Returns:
@@ -681,28 +797,34 @@ def fig_ablation(
     groups = dict(group_variants) or {"(no ablation groups)": []}
     tasks = _tasks(eval_df)
     with _style(style):
-        fig, axes = plt.subplots(len(groups), len(tasks),
-                                 figsize=(4.2 * len(tasks), 3.0 * len(groups)), squeeze=False)
+        fig = plt.figure(figsize=(4.4 * len(tasks), 3.3 * len(groups)), layout="constrained")
+        grid = fig.add_gridspec(len(groups), len(tasks))
         nt = n_train or (10 if _empty(eval_df) else _n_train(eval_df))
+        handles: dict[str, Any] = {}
         for r, (group, variants) in enumerate(groups.items()):
             wanted = [base, *[v for v in variants if v != base]]
-            for c, task in enumerate(tasks):
-                ax = axes[r, c]
-                sub = None if _empty(eval_df) else eval_df[eval_df["task"] == task]
-                present = [] if _empty(sub) else _ordered_variants(sub, wanted)
-                missing = [v for v in wanted if v not in present]
-                if not present or not _iqm_panel(ax, sub, present, metric, rng, n_boot, nt):
-                    _note(ax, f"{group}: no data for {', '.join(wanted) or 'any variant'}")
-                    continue
-                title = f"{group} / {TASK_LABELS.get(task, task)}"
-                if missing:
-                    title += f" (missing: {', '.join(missing)})"
-                ax.set_title(title)
-                ax.set_xlabel("swarm size N")
-                ax.set_ylabel(f"{metric} IQM (95% CI)")
-                ax.legend(loc="best")
-        fig.tight_layout()
+            present = [] if _empty(eval_df) else _ordered_variants(eval_df, wanted)
+            if _empty(eval_df) or not present:
+                for c in range(len(tasks)):
+                    _note(fig.add_subplot(grid[r, c]),
+                          f"{group}: no data for {', '.join(wanted) or 'any variant'}")
+                continue
+            missing = [v for v in wanted if v not in present]
+            shown = present + (["greedy"] if "greedy" in set(eval_df["variant"]) else [])
+            title = group + (f" (missing: {', '.join(missing)})" if missing else "")
+            handles.update(_zero_shot_panels(
+                fig, [grid[r, c] for c in range(len(tasks))], eval_df, tasks, shown, metric,
+                rng, n_boot, nt, agent_radius, title))
+        _legend_below(fig, handles)
         return _save(fig, out_stem)
+
+
+def _ordered_variants(df: pd.DataFrame, variants: Iterable[str] | None) -> list[str]:
+    present = list(dict.fromkeys(df["variant"]))
+    if variants is not None:
+        return [v for v in variants if v in present]
+    first = [v for v in (PAPER_VARIANT, *BASELINES) if v in present]
+    return first + sorted(v for v in present if v not in first)
 
 
 # --------------------------------------------------------------------------- dispatch
@@ -750,12 +872,13 @@ def render(
     seed, n_boot = int(rep.get("seed", 0)), int(rep.get("n_boot", 1000))
     rng = np.random.default_rng(np.random.SeedSequence([seed, sum(map(ord, name))]))
     geo = geometry_from_config(config)
+    radius = (config.get("env") or {}).get("agent_radius")
     if name == "fig1_cost":
         return fig1_cost(tables.get("bench"), out_stem)
     if name == "fig4_training":
         return fig4_training(tables.get("train"), out_stem, rng, n_boot)
     if name == "fig5_scaling":
-        return fig5_scaling_boxplots(tables.get("eval"), out_stem)
+        return fig5_scaling_boxplots(tables.get("eval"), out_stem, agent_radius=radius)
     if name == "fig6_kde":
         return fig6_kde(tables.get("positions"), out_stem, rng,
                         rep.get("kde_sizes", (15, 20, 25, 29)), geo)
@@ -763,9 +886,14 @@ def render(
         return fig7_trajectories(tables.get("positions"), out_stem,
                                  rep.get("trajectory_sizes", (15, 20, 26, 29)), geo)
     if name == "fig_zero_shot":
-        return fig_zero_shot(tables.get("eval"), out_stem, rng, n_boot)
+        study = config.get("study") or {}
+        main = [*study.get("variants", [PAPER_VARIANT]), *study.get("baselines", BASELINES)]
+        ev = tables.get("eval")
+        present = set() if _empty(ev) else set(ev["variant"])
+        order = [v for v in dict.fromkeys(main) if v in present] or None
+        return fig_zero_shot(ev, out_stem, rng, n_boot, variants=order, agent_radius=radius)
     abl = config.get("ablations") or {}
     groups = abl.get("groups") or {}
     if abl.get("run") is not None:
         groups = {g: groups[g] for g in abl["run"] if g in groups}
-    return fig_ablation(tables.get("eval"), groups, out_stem, rng, n_boot)
+    return fig_ablation(tables.get("eval"), groups, out_stem, rng, n_boot, agent_radius=radius)

@@ -13,8 +13,8 @@ from swarmscale.io import provenance, write_parquet
 logging.basicConfig(filename=snakemake.log[0], filemode="w", level=logging.INFO)
 group = snakemake.wildcards.group
 variants = list(snakemake.params.variants)
-ev = pd.read_parquet(snakemake.input.eval)
-ev = ev[ev["variant"].isin(set(variants) | {"dgql"})]
+ev_all = pd.read_parquet(snakemake.input.eval)
+ev = ev_all[ev_all["variant"].isin(set(variants) | {"dgql"})]
 rng = np.random.default_rng(snakemake.params.seed)
 comp = compare_to_reference(ev, group, variants, rng, n_boot=snakemake.params.n_boot)
 deg = degradation_beyond(ev, group, variants, n_train=snakemake.params.n_train)
@@ -22,6 +22,7 @@ meta = provenance(snakemake.config, group=group, variants=variants)
 write_parquet(comp, snakemake.output.comparisons, meta)
 write_parquet(deg, snakemake.output.degradation, meta)
 Path(snakemake.output.summary).write_text(summary_html(group, comp, deg))
-fig_ablation(ev, {group: variants}, snakemake.output.pdf.removesuffix(".pdf"),
+fig_ablation(ev_all[ev_all["variant"].isin(set(variants) | {"dgql", "greedy"})],
+             {group: variants}, snakemake.output.pdf.removesuffix(".pdf"),
              np.random.default_rng(snakemake.params.seed), n_boot=snakemake.params.n_boot,
-             n_train=snakemake.params.n_train)
+             n_train=snakemake.params.n_train, agent_radius=snakemake.config["env"]["agent_radius"])
