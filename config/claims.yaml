@@ -1,32 +1,46 @@
 # The paper's claims (Aguzzi et al., AI 2025, 6(11):282; Section 5.3 and
 # Insights 1-6 of Section 6) as statistical tests, plus a few checks beyond
 # the paper. Evaluated by swarmscale.claims on results/tables/*.parquet and
-# written to results/stats/claims.parquet (one row per claim and task).
+# written to results/stats/claims.parquet (one row per claim, task and role).
 #
 # Keys of a claim:
-#   id         unique id; one output row per (id, task)
+#   id         unique id; one output row per (id, task, role)
 #   text       the paper's words (quoted) or, for checks beyond the paper, the hypothesis
 #   source     where the paper says it
+#   family     Holm family (default: the id). One family per paper claim, across its
+#              tasks and roles; the checks beyond the paper share "exploratory"
 #   tasks      tasks the claim is tested on
 #   table      train | eval
 #   variant    the policy under test (default: dgql, the paper policy)
 #   metric     the column tested
 #   test       one of swarmscale.claims.TESTS (see the module docstring)
 #   direction  the paper's direction: less | greater (of variant vs reference, or of the trend)
-#   alpha      significance level (Holm across all tested rows; some tests also Holm across N)
+#   alpha      family-wise significance level
 #   sizes      zero_shot (every evaluated N > N_train) | all | explicit list of N
-# Verdicts: significant in the paper's direction -> reproduced; significant in the
-# opposite direction (or a functional claim that clearly fails) -> not reproduced;
-# otherwise inconclusive; a missing variant/table/column -> not tested (with the reason).
+#   require    per_n only: all_sizes (the claim must hold at every N; intersection-union,
+#              no adjustment across N) | any_size (Holm across N)
+#   controls   geometry: add the greedy baseline as a negative control and the paired
+#              difference variant - greedy (claims about change with N)
+# The unit of every test on learned policies is the training seed (seeds x episodes
+# crossed, see swarmscale.stats.crossed_contrast); the deterministic greedy baseline
+# has only its episodes.
+# Verdicts of a claim row: reproduced (significant in the paper's direction after Holm in
+# its family, and not explained by the crowding control); explained by geometry (it holds,
+# greedy shows it too, the paired difference does not); not reproduced (significant in
+# the opposite direction after the same Holm step); underpowered by design (the test's
+# smallest attainable p exceeds alpha / family size); inconclusive; not tested (the data
+# lack the variant, table, column or sizes; the reason is given).
 
 defaults:
   alpha: 0.05
   variant: dgql
   sizes: zero_shot
+  baselines: [random, greedy]  # policies without training: compared through their per-episode mean
 
 claims:
   # ---------------------------------------------------------------- (a) functional at every N
   - id: a1_functional_vs_random
+    family: a_functional
     text: >-
       "DGQL policies trained on ten agents transfer functionally to larger teams
       across the tested sizes (15-29 agents, i.e., about 1.5-3 times the training),
@@ -37,14 +51,14 @@ claims:
     tasks: [go_to_position, obstacle_avoidance]
     table: eval
     metric: terminal_distance
-    test: paired_per_n
-    against: {variant: random}   # same start states: paired per (task, n_agents, episode)
-    alternative: one-sided       # one-sided Wilcoxon signed-rank per N, Holm across N
+    test: per_n
+    against: {variant: random}   # the random baseline's mean over its seeds, per (N, episode)
+    alternative: one-sided
     direction: less              # DGQL ends closer to the goal than random actions
     require: all_sizes           # the claim holds only if it holds at every N
-    alpha: 0.05
 
   - id: a2_functional_vs_start
+    family: a_functional
     text: >-
       "Our results show that the swarms did not collapse into complete disarray when
       the agent count increased. Agents generally maintained goal-oriented behavior"
@@ -53,12 +67,11 @@ claims:
     tasks: [go_to_position, obstacle_avoidance]
     table: eval
     metric: terminal_distance
-    test: paired_per_n
+    test: per_n
     against: {column: initial_distance}
     alternative: one-sided
     direction: less
     require: all_sizes
-    alpha: 0.05
 
   # ---------------------------------------------------------------- (b) monotone degradation
   - id: b_distance_increases_with_n
@@ -68,21 +81,23 @@ claims:
       "the center panel reveals increasing average distances to the goal as the swarm
       size grows"; Insight 2: "the efficiency of the learned coordination policy
       degrades monotonically as the swarm size deviates from the training size."
+      Tested as a positive slope of terminal distance on N.
     source: Section 5.3.2; Insight 2
     tasks: [go_to_position, obstacle_avoidance]
     table: eval
     metric: terminal_distance
-    test: trend_over_n           # Page's L (seeds = blocks, sizes ordered) + Spearman rho, seed-cluster bootstrap CI
+    test: trend_over_n           # OLS slope on N, crossed seeds x episodes variance + shared per-N part
+    controls: geometry           # the packing floor of N discs rises with N for any policy
     direction: greater
-    alpha: 0.05
 
   # ---------------------------------------------------------------- (c) near-zero collisions
-  # "Near zero": mean obstacle collisions per episode (over seeds, then tested over
-  # episodes) <= threshold at every N; one-sided t-test of mean < threshold per N,
-  # Holm across N. The paper's count (centre distance <= R) cannot fire for a solid
-  # obstacle of radius R, so the verdict rests on the contact count (c1); the paper
-  # count (c2) is reported beside it.
+  # "Near zero": mean obstacle collisions per episode below the threshold at every N
+  # (one-sided, intersection-union across N). The paper's count (centre distance <= R)
+  # does fire with a solid obstacle: VMAS contacts are soft, so fast agents sink more
+  # than their radius into it (a few agent-steps per episode). The verdict rests on the
+  # contact count c1, which counts every touch; c2 is the paper's count beside it.
   - id: c1_near_zero_contacts
+    family: c_near_zero
     text: >-
       "In the Obstacle Avoidance task, the box plots show near-zero collisions across
       all swarm sizes, indicating successful obstacle avoidance behavior"; Insight 1:
@@ -92,51 +107,56 @@ claims:
     tasks: [obstacle_avoidance]
     table: eval
     metric: obstacle_contacts
-    test: near_zero_per_n
-    threshold: 1.0               # mean collisions per episode counted as "near zero"
+    test: per_n
+    against: {threshold: 1.0}    # mean agent-steps in contact per episode counted as "near zero"
     direction: less
     require: all_sizes
     verdict_basis: true
-    alpha: 0.05
 
   - id: c2_near_zero_paper_count
+    family: c_near_zero
     text: >-
       Same claim as c1 on the paper's count, pairs (i, t) with ||p_i^t - o|| <= R
-      ("obstacle-collision frequency", Section 5.2). Reported for comparison only:
-      with a solid obstacle it fires only when VMAS's soft contact lets an agent
-      centre sink more than one agent radius into the obstacle.
+      ("obstacle-collision frequency", Section 5.2). It fires when VMAS's soft contact
+      lets an agent centre sink more than one agent radius into the solid obstacle.
     source: Section 5.2; Section 5.3.2
     tasks: [obstacle_avoidance]
     table: eval
     metric: obstacle_collisions
-    test: near_zero_per_n
-    threshold: 1.0
+    test: per_n
+    against: {threshold: 1.0}
     direction: less
     require: all_sizes
     verdict_basis: false
-    alpha: 0.05
 
   # ---------------------------------------------------------------- (d) acceleration beyond 2 x N_train
   - id: d_degradation_accelerates
     text: >-
       Insight 6: "The rate of efficiency loss accelerates once the swarm exceeds
       roughly twice the training population"; "with a sharper increase once exceeding
-      twice the training size" (Section 5.3.2).
+      twice the training size" (Section 5.3.2). Tested as a slope change at the knot
+      beyond what a smooth convex (quadratic) curve explains.
     source: Section 5.3.2; Insight 6; Section 6.1
     tasks: [go_to_position, obstacle_avoidance]
     table: eval
     metric: terminal_distance
-    test: hinge                  # MixedLM y ~ n + max(0, n - knot) + (1 | seed), one-sided on the hinge slope
-    knot: 20                     # 2 x N_train
+    test: acceleration           # coefficient of max(0, N - knot) in y ~ 1 + N + N^2 + max(0, N - knot)
+    knot: 20
+    knot_reason: >-
+      2 x N_train = 20, fixed before seeing the data: the paper places the change at
+      "twice the training population" (Insight 6) and compares 15/20 with 25/29 agents.
+      A knot fitted to the data would make the test anticonservative.
+    controls: geometry
     direction: greater
-    alpha: 0.05
 
-  # ---------------------------------------------------------------- (e) learning onset
-  # Onset per seed = first episode after which the 20-episode trailing mean of the
-  # collective return stays at or above the midpoint between its initial and final
-  # level (swarmscale.stats.learning_onset). Equivalence test (TOST with one-sided
-  # Wilcoxon signed-rank tests against both band edges): reproduced if the per-seed
-  # onsets lie significantly inside [paper_value - tolerance, paper_value + tolerance].
+  # ---------------------------------------------------------------- (e) training
+  # Onset per seed from the greedy validation return (fixed validation starts, so
+  # falling epsilon cannot move it): the first validation point after which the
+  # 3-point centred mean stays at or above half the way from the initial to the final
+  # level for `window` episodes (swarmscale.stats.learning_onset, docs/METRICS.md).
+  # Reproduced if the median onset lies inside [paper_value - tolerance, paper_value +
+  # tolerance] by two exact sign tests; the band's upper edge is clipped to the latest
+  # onset the training length can show (last validation episode - window).
   - id: e1_learning_onset_go_to_position
     text: >-
       "For the Go to Position task, learning becomes evident after approximately 100
@@ -144,13 +164,15 @@ claims:
     source: Section 5.3.1
     tasks: [go_to_position]
     table: train
-    metric: collective_return
+    metric: val_return
     test: learning_onset
     paper_value: 100
     tolerance: 75                # band [25, 175] episodes
-    window: 20
+    window: 50                   # episodes the smoothed curve must stay above the level
+    threshold_fraction: 0.5
+    smooth: 3
+    sensitivity: {window: [20, 50, 100], threshold_fraction: [0.25, 0.5, 0.75]}
     direction: equivalent
-    alpha: 0.05
 
   - id: e2_learning_onset_obstacle
     text: >-
@@ -159,15 +181,18 @@ claims:
     source: Section 5.3.1
     tasks: [obstacle_avoidance]
     table: train
-    metric: collective_return
+    metric: val_return
     test: learning_onset
     paper_value: 800
-    tolerance: 200               # band [600, 1000] episodes
-    window: 20
+    tolerance: 200               # band [600, 1000], clipped to the latest attainable onset (949)
+    window: 50
+    threshold_fraction: 0.5
+    smooth: 3
+    sensitivity: {window: [20, 50, 100], threshold_fraction: [0.25, 0.5, 0.75]}
     direction: equivalent
-    alpha: 0.05
 
   - id: e3_return_increases
+    family: e_training_trends
     text: >-
       "In both tasks, a clear downward trend in the average loss and a corresponding
       upward trend in the cumulative reward are observed, which indicates effective
@@ -176,11 +201,11 @@ claims:
     tasks: [go_to_position, obstacle_avoidance]
     table: train
     metric: collective_return
-    test: trend_over_episodes    # per-seed Spearman rho vs episode, one-sample Wilcoxon over seeds
+    test: trend_over_episodes    # per-seed Spearman rho vs episode, exact sign test over seeds
     direction: greater
-    alpha: 0.05
 
   - id: e4_loss_decreases
+    family: e_training_trends
     text: >-
       "In both tasks, a clear downward trend in the average loss ... [is] observed"
       (loss part)
@@ -190,23 +215,22 @@ claims:
     metric: td_loss
     test: trend_over_episodes
     direction: less
-    alpha: 0.05
 
   - id: e5_obstacle_variability_shrinks
     text: >-
       "the reward for the Obstacle Avoidance task exhibits greater variability,
       particularly during the mid-training phase ... Nonetheless, the eventual
       reduction in standard deviation indicates that the model learns to balance
-      these competing objectives effectively."
+      these competing objectives effectively." Tested on the greedy validation return
+      (falling epsilon cannot shrink it), per seed: detrended SD late vs mid-training.
     source: Section 5.3.1; Figure 4
     tasks: [obstacle_avoidance]
     table: train
-    metric: collective_return
-    test: variability_shrinks    # across-seed SD per episode: last 10% of episodes < mid window
-    mid_window: [0.4, 0.6]       # fraction of training episodes
-    late_fraction: 0.1
+    metric: val_return
+    test: variability_shrinks    # per-seed log SD ratio, exact sign test over seeds
+    mid_window: [0.4, 0.6]       # fraction of the validation points
+    late_window: [0.8, 1.0]      # same length as mid_window
     direction: less
-    alpha: 0.05
 
   # ---------------------------------------------------------------- (f) wider berth
   - id: f_wider_berth_to_obstacle
@@ -221,15 +245,15 @@ claims:
     table: eval
     metric: mean_min_obstacle_distance
     test: trend_over_n
+    controls: geometry           # a wider start grid passes the obstacle farther out by itself
     direction: greater
-    alpha: 0.05
 
   # ---------------------------------------------------------------- (g) dispersion
   # Raw dispersion (mean distance to the centroid at the last step) is what the KDE
   # panels show; it grows like sqrt(N) for any packing of fixed spacing, so g2 also
-  # tests dispersion / sqrt(N), i.e. whether formations are looser than packing alone
-  # explains. The paper's visual claim is g1.
+  # tests dispersion / sqrt(N). Both carry the greedy control.
   - id: g1_more_dispersed_raw
+    family: g_dispersion
     text: >-
       "For the Go to Position task (top row), formations are more compact at smaller
       team sizes and become progressively more dispersed as the swarm size increases";
@@ -241,10 +265,11 @@ claims:
     metric: dispersion
     normalise: none
     test: trend_over_n
+    controls: geometry
     direction: greater
-    alpha: 0.05
 
   - id: g2_more_dispersed_per_sqrt_n
+    family: g_dispersion
     text: >-
       Same claim as g1 on dispersion / sqrt(N): formations looser than a fixed-spacing
       packing of N agents would be.
@@ -254,49 +279,51 @@ claims:
     metric: dispersion
     normalise: sqrt_n
     test: trend_over_n
+    controls: geometry
     direction: greater
-    alpha: 0.05
 
-  # ---------------------------------------------------------------- (h) beyond the paper
+  # ---------------------------------------------------------------- (h, i) beyond the paper
   - id: h1_dgql_vs_greedy
+    family: exploratory
     text: >-
       Beyond the paper: at each N, DGQL ends closer to the goal than the greedy
-      (move-straight-to-goal) baseline. Two-sided paired Wilcoxon per N, Holm across N;
-      A12 = P(DGQL distance > greedy distance).
+      (move-straight-to-goal) baseline. Two-sided per N on the paired difference,
+      intersection-union across N.
     source: beyond the paper
     tasks: [go_to_position, obstacle_avoidance]
     table: eval
     metric: terminal_distance
-    test: paired_per_n
+    test: per_n
     against: {variant: greedy}
     alternative: two-sided
     direction: less
     require: all_sizes
-    alpha: 0.05
 
   - id: h2_dgql_vs_mlp
+    family: exploratory
     text: >-
       Beyond the paper: at each N, DGQL (GNN) ends closer to the goal than the
       same Q-learning with an MLP on the agent's own observation (variant mlp).
-      Two-sided paired Wilcoxon per N, Holm across N.
+      Two-sided per N, two samples of seeds on shared episodes, intersection-union
+      across N.
     source: beyond the paper; Insight 1 ("The GNN's ability to process variable-sized
       neighborhood graphs seems key to this basic generalization")
     tasks: [go_to_position, obstacle_avoidance]
     table: eval
     metric: terminal_distance
-    test: paired_per_n
-    against: {variant: mlp}
+    test: per_n
+    against: {variant: mlp}      # a learned variant: its own seeds, never paired by seed number
     alternative: two-sided
     direction: less
     require: all_sizes
-    alpha: 0.05
 
   - id: i_receptive_field_limits_scaling
+    family: exploratory
     text: >-
       Insight 5: "The fixed neighborhood definition (k-nearest) and GNN receptive
       field (K-hop) might limit scalability". Tested as: a variant with a larger
-      neighbourhood or receptive field degrades more slowly with N than dgql (per-seed
-      OLS slope of terminal distance on N, one-sided Mann-Whitney, Holm across variants).
+      neighbourhood or receptive field degrades more slowly with N than dgql (slope
+      of terminal distance on N, two samples of seeds, Holm across variants).
     source: Insight 5; Section 6.2
     tasks: [go_to_position, obstacle_avoidance]
     table: eval
@@ -304,4 +331,3 @@ claims:
     test: slope_vs_variants
     variants: [k8, layers2, layers3]  # ablation variants (config ablations.groups); absent ones are skipped
     direction: less              # the variant's slope is smaller than dgql's
-    alpha: 0.05

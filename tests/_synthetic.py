@@ -15,40 +15,57 @@ def _identity(task, variant, seed):
 
 
 def eval_table(seeds=(0, 1, 2, 3), sizes=SIZES, episodes=12, trend=True, variants=None,
-               rng_seed=0):
-    """One row per evaluation episode; dgql degrades with N (accelerating beyond 20) if trend."""
+               rng_seed=0, greedy_slope=0.0):
+    """One row per evaluation episode, paired over N: episode e has one start centre.
+
+    dgql degrades with N (0.01 per agent, accelerating by 0.03 per agent beyond 20) if
+    ``trend``, else is flat. ``greedy`` is deterministic (identical rows for every seed)
+    with slope ``greedy_slope``; ``random`` is noisy per seed. The obstacle distance and
+    the dispersion follow the swarm's geometry alone, the same for every policy, so the
+    crowding control must call their trends "explained by geometry".
+    """
     rng = np.random.default_rng(rng_seed)
-    variants = variants or {"dgql": seeds, "random": (0,), "greedy": (0,)}
+    variants = variants or {"dgql": seeds, "random": seeds, "greedy": seeds}
     rows = []
     for task in TASKS:
         obst = task == "obstacle_avoidance"
+        centre = rng.normal(0, 0.1, size=(episodes, 2)) + (0.6, -0.6)
+        ep_effect = rng.normal(0, 0.02, size=episodes)  # shared by every seed, N and policy
+        greedy = {(n, ep): 0.6 + greedy_slope * (n - 10) + ep_effect[ep]
+                  + rng.normal(0, 0.01) for n in sizes for ep in range(episodes)}
+        geometry = {(n, ep): rng.normal(0, 0.003) for n in sizes for ep in range(episodes)}
         for variant, vseeds in variants.items():
             for seed in vseeds:
                 offset = rng.normal(0, 0.01)
                 for n in sizes:
                     for ep in range(episodes):
-                        init = 1.5 + 0.05 * np.sin(ep)
+                        init = 1.5 + 0.05 * np.sin(ep) + 0.002 * n
+                        learned = variant not in ("random", "greedy")
                         if variant == "random":
                             term = 1.6 + rng.normal(0, 0.05)
                         elif variant == "greedy":
-                            term = 0.6 + rng.normal(0, 0.02)
+                            term = greedy[(n, ep)]
                         elif trend:
                             term = (0.1 + 0.01 * (n - 10) + 0.03 * max(0, n - 20) + offset
-                                    + rng.normal(0, 0.005))
+                                    + ep_effect[ep] + rng.normal(0, 0.005))
                         else:
-                            term = 0.3 + offset + rng.normal(0, 0.02)
+                            term = 0.3 + offset + ep_effect[ep] + rng.normal(0, 0.02)
+                        jitter = rng.normal(0, 0.002) if learned else 0.0
                         rows.append(dict(
                             **_identity(task, variant, seed), n_agents=n, episode=ep,
-                            episode_seed=1_000_000 + 1000 * n + ep,
+                            episode_seed=1_000_000 + ep, start_x=centre[ep, 0],
+                            start_y=centre[ep, 1],
                             terminal_distance=term, initial_distance=init,
                             **{"return": -term * n * 100},
                             obstacle_collisions=0.0 if obst else np.nan,
-                            obstacle_contacts=float(rng.poisson(0.1)) if obst else np.nan,
+                            obstacle_contacts=(float(rng.poisson(0.1)) if learned else 0.0)
+                            if obst else np.nan,
                             frac_in_goal=0.5, time_to_threshold=40.0, path_length=1.5,
                             agent_contacts=3, min_separation=0.1,
-                            mean_min_obstacle_distance=(0.3 + 0.01 * n + rng.normal(0, 0.005))
-                            if obst else np.nan,
-                            dispersion=0.05 * np.sqrt(n) * (1 + 0.02 * n) + rng.normal(0, 0.002),
+                            mean_min_obstacle_distance=(0.3 + 0.01 * n + geometry[(n, ep)]
+                                                        + jitter) if obst else np.nan,
+                            dispersion=0.05 * np.sqrt(n) * (1 + 0.02 * n) + geometry[(n, ep)]
+                            + jitter,
                         ))
     return pd.DataFrame(rows)
 
@@ -66,7 +83,7 @@ def train_table(seeds=(0, 1, 2, 3), episodes=200, onset=(60, 120), rng_seed=1):
                                  td_loss=np.nan if ep == 0 else 1 / (1 + ep) + rng.normal(0, 1e-3),
                                  epsilon=max(0.01, np.exp(-1e-3 * ep)), env_steps=100 * (ep + 1),
                                  grad_steps=100 * ep, wall_seconds=0.1 * ep,
-                                 val_return=np.nan if ep % 10 else ret))
+                                 val_return=ret if ep % 10 == 9 else np.nan))
     return pd.DataFrame(rows)
 
 

@@ -1,51 +1,224 @@
+"""Statistics: crossed-design contrasts, exact sign tests, onsets, Holm and IQM, by hand."""
+
 import numpy as np
 import pytest
+import scipy.stats
 
 from swarmscale import stats
 
-
-def test_page_trend_hand_computed_l():
-    # Within-row ranks: row0 [1,2,3], row1 [1,3,2], row2 [2,1,3]
-    # column rank sums R = [4, 6, 8]; L = 1*4 + 2*6 + 3*8 = 40.
-    scores = np.array([[0.1, 0.2, 0.3], [0.1, 0.5, 0.4], [0.3, 0.2, 0.9]])
-    res = stats.page_trend(scores)
-    assert res.statistic == pytest.approx(40.0)
-    assert res.n == 3
-    assert 0 < res.p_value < 1
-    # Perfectly increasing 3x3: R = [3, 6, 9]; L = 3 + 12 + 27 = 42, the maximum.
-    res_max = stats.page_trend(np.array([[1, 2, 3], [2, 3, 4], [0, 5, 9]]))
-    assert res_max.statistic == pytest.approx(42.0)
-    assert res_max.p_value < res.p_value
-    # Reversing the direction: the reversed columns have R = [8, 6, 4]; L = 8 + 12 + 12 = 32.
-    assert stats.page_trend(scores, increasing=False).statistic == pytest.approx(32.0)
+# --------------------------------------------------------------------------- crossed contrasts
 
 
-def test_page_trend_drops_incomplete_rows_and_checks_shape():
-    scores = np.array([[1, 2, 3], [1, 2, np.nan], [1, 2, 3]], dtype=float)
-    assert stats.page_trend(scores).n == 2
-    with pytest.raises(ValueError, match="2-D"):
-        stats.page_trend(np.arange(5.0))
-    with pytest.raises(ValueError, match="3 columns"):
-        stats.page_trend(np.ones((4, 2)))
+def test_crossed_mean_hand_computed():
+    # y[s, e] = seed + episode + interaction; S = 2, E = 3
+    y = np.array([[1.0, 2.0, 6.0], [3.0, 2.0, 4.0]])
+    # row means 3, 3 -> MS_seed = 3 * 0 / 1 = 0; column means 2, 2, 5 (grand 3)
+    # episode part: var([2, 2, 5], ddof=1) = 3, / E = 1; seed part dropped (MS_S < MS_SE)
+    res = stats.crossed_mean(y)
+    assert res.estimate == pytest.approx(3.0)
+    assert res.se == pytest.approx(1.0)
+    assert res.df == pytest.approx(2.0)
+    assert res.components["seeds"] == 0 and res.components["episodes"] == pytest.approx(1.0)
+    # seeds only (E = 1): the ordinary t-test over seeds
+    v = np.array([[0.1], [0.5], [0.3], [0.7]])
+    one = stats.crossed_mean(v)
+    ref = scipy.stats.ttest_1samp(v.ravel(), 0.0, alternative="greater")
+    assert one.p_value("greater") == pytest.approx(ref.pvalue)
+    assert one.df == pytest.approx(3.0)
+    lo, hi = one.ci(0.95)
+    np.testing.assert_allclose([lo, hi], scipy.stats.ttest_1samp(v.ravel(), 0.0)
+                               .confidence_interval())
+
+
+def test_crossed_mean_adds_seed_and_episode_parts():
+    # additive seeds and episodes, no interaction: both parts, nothing subtracted away
+    seeds = np.array([0.0, 1.0, 2.0])[:, None]
+    eps = np.array([0.0, 0.5, 1.0, 1.5])[None, :]
+    res = stats.crossed_mean(seeds + eps)
+    # MS_S = E var(seed means) = 4 * 1 = 4, MS_SE = 0 -> seeds 4 / (3 * 4) = 1/3;
+    # episodes var([0, .5, 1, 1.5]) / 4 = (5/12) / 4
+    assert res.components["seeds"] == pytest.approx(1 / 3)
+    assert res.components["episodes"] == pytest.approx(5 / 48)
+    assert res.se == pytest.approx(np.sqrt(1 / 3 + 5 / 48))
+
+
+def test_zero_variance_is_exact_and_bad_input_named():
+    res = stats.crossed_mean(np.full((3, 4), -0.5))
+    assert res.se == 0 and res.p_value("less") == 0.0 and res.p_value("greater") == 1.0
+    assert stats.crossed_mean(np.zeros((3, 4))).p_value("less") == 1.0
+    with pytest.raises(ValueError, match="NaN"):
+        stats.crossed_mean(np.array([[1.0, np.nan], [2.0, 3.0]]))
+    with pytest.raises(ValueError, match="shape"):
+        stats.crossed_contrast([np.ones(4)])
+    with pytest.raises(ValueError, match="sizes x episodes differ"):
+        stats.crossed_contrast([np.ones((3, 4)), np.ones((3, 5))])
+    with pytest.raises(ValueError, match="alternative"):
+        res.p_value("bigger")
+
+
+def test_slope_contrast_is_the_ols_slope():
+    sizes = np.array([15.0, 18, 20, 22, 25, 29])
+    design = stats.linear_design(sizes)
+    c = stats.slope_contrast(design, 1) / sizes.std()
+    y = 0.3 + 0.02 * sizes
+    assert c @ y == pytest.approx(0.02)
+    hinge = stats.linear_design(sizes, knot=20, quadratic=True)
+    ch = stats.slope_contrast(hinge, 3)
+    assert ch @ (1 + 0.01 * sizes + 0.001 * sizes ** 2) == pytest.approx(0.0, abs=1e-12)
+    assert ch @ (0.05 * np.maximum(0, sizes - 20)) == pytest.approx(0.05)
+    with pytest.raises(ValueError, match="more sizes than parameters"):
+        stats.slope_contrast(stats.linear_design(sizes[:3], knot=20, quadratic=True), 3)
+
+
+def test_shared_per_n_part_widens_the_trend_interval():
+    """A wiggle every seed shares at each N is not a trend: the lack-of-fit part catches it."""
+    rng = np.random.default_rng(0)
+    sizes = np.arange(15.0, 31.0)
+    design = stats.linear_design(sizes)
+    c = stats.slope_contrast(design, 1) / sizes.std()
+    wiggle = rng.normal(0, 0.05, size=sizes.size)
+    y = wiggle[None, :, None] + rng.normal(0, 0.001, size=(8, sizes.size, 16))
+    with_part = stats.crossed_contrast([y], c, design)
+    without = stats.crossed_contrast([y], c)
+    assert with_part.components["shared_n"] > 0
+    assert with_part.se > 5 * without.se  # seeds agree, so only the shared part is honest
+    # the estimate is the same either way
+    assert with_part.estimate == pytest.approx(without.estimate)
+
+
+def test_two_sample_is_welch_without_episode_effects():
+    rng = np.random.default_rng(1)
+    a = rng.normal(1.0, 0.2, size=(8, 1))
+    b = rng.normal(0.5, 0.4, size=(3, 1))
+    res = stats.crossed_contrast([a, b])
+    welch = scipy.stats.ttest_ind(a.ravel(), b.ravel(), equal_var=False)
+    assert res.estimate == pytest.approx(a.mean() - b.mean())
+    assert res.t == pytest.approx(welch.statistic)
+    assert res.p_value() == pytest.approx(welch.pvalue)
+    assert res.n_seeds == (8, 3)
+
+
+def test_episode_effects_shared_by_two_policies_cancel():
+    rng = np.random.default_rng(2)
+    start = rng.normal(0, 1.0, size=(1, 32))  # large, but the same start for both policies
+    a = 0.1 + start + rng.normal(0, 0.01, size=(8, 32))
+    b = start + rng.normal(0, 0.01, size=(3, 32))
+    res = stats.crossed_contrast([a, b])
+    assert res.components["episodes"] < 1e-4
+    assert res.p_value("greater") < 1e-6
+
+
+def test_seeds_needed_scales_the_seed_part():
+    res = stats.CrossedResult(estimate=0.1, se=0.1, df=7, n_seeds=(8,), n_episodes=32,
+                              components={"seeds": 0.01, "episodes": 0.0, "shared_n": 0.0})
+    # allowed var (0.1 / (z_.95 + z_.8))^2 = 0.0016175; seed var per seed 0.08 -> 49.5 -> 50
+    assert res.seeds_needed(0.05) == 50
+    hopeless = stats.CrossedResult(0.1, 0.1, 7, (8,), 32, {"seeds": 0.0, "episodes": 0.01})
+    assert hopeless.seeds_needed(0.05) is None
+
+
+# --------------------------------------------------------------------------- exact tests
+
+
+def test_sign_test_and_floor():
+    assert stats.sign_test(np.arange(1.0, 9.0), "greater").p_value == pytest.approx(1 / 256)
+    assert stats.sign_test_floor(8) == pytest.approx(1 / 256)
+    assert stats.sign_test_floor(8, two_sided=True) == pytest.approx(2 / 256)
+    # 7 of 8 above: P(Binom(8, .5) >= 7) = 9 / 256
+    x = np.array([-1.0, 1, 2, 3, 4, 5, 6, 7])
+    assert stats.sign_test(x, "greater").p_value == pytest.approx(9 / 256)
+    # ties dropped, inf counts on its side
+    res = stats.sign_test(np.array([0.0, np.inf, 2.0]), "greater")
+    assert res.n == 2 and res.p_value == pytest.approx(0.25)
+    assert stats.sign_test(np.array([5.0, 6.0]), "less", mu=10).p_value == pytest.approx(0.25)
+    # seeds needed: 2^-n <= 0.05 / 4 = 0.0125 -> n = 7
+    assert stats.sign_test_seeds_needed(0.0125) == 7
+    assert stats.sign_test_seeds_needed(0.05) == 5
+
+
+def test_median_ci_exact_order_statistics():
+    x = np.arange(1.0, 9.0)  # n = 8: j = 1 is the only interval with coverage >= 0.95
+    med, lo, hi, cover = stats.median_ci_exact(x)
+    assert (med, lo, hi) == (4.5, 1.0, 8.0)
+    assert cover == pytest.approx(1 - 2 / 256)
+    x20 = np.arange(20.0)  # n = 20: j = 6 (coverage 0.9586)
+    _, lo, hi, cover = stats.median_ci_exact(x20)
+    assert (lo, hi) == (5.0, 14.0) and cover == pytest.approx(0.9586, abs=1e-4)
+    # too few values: the range, with its honest coverage
+    _, lo, hi, cover = stats.median_ci_exact(np.array([3.0, 1.0]))
+    assert (lo, hi, cover) == (1.0, 3.0, 0.5)
+    med, _, hi, _ = stats.median_ci_exact(np.array([1.0, 2.0, np.inf]))
+    assert med == 2.0 and hi == np.inf
+
+
+# --------------------------------------------------------------------------- multiplicity
+
+
+def test_holm_known_values():
+    # sorted p: 0.01*3 = 0.03, 0.03*2 = 0.06, 0.04*1 = 0.04 -> monotone max: 0.03, 0.06, 0.06
+    adj, rej = stats.holm([0.01, 0.04, 0.03])
+    np.testing.assert_allclose(adj, [0.03, 0.06, 0.06])
+    assert rej.tolist() == [True, False, False]
+    adj, rej = stats.holm([0.01, np.nan, 0.04])
+    np.testing.assert_allclose(adj, [0.02, np.nan, 0.04])
+    assert rej.tolist() == [True, False, True]
+
+
+def test_holm_matches_statsmodels():
+    rng = np.random.default_rng(11)
+    for m in (1, 2, 5, 17):
+        p = rng.uniform(0, 0.1, size=m)
+        p[0] = p[-1]  # a tie
+        ours, rej = stats.holm(p)
+        ref, ref_rej = stats.holm_statsmodels(p)
+        np.testing.assert_allclose(ours, ref, rtol=0, atol=1e-15)
+        assert rej.tolist() == ref_rej.tolist()
+
+
+# --------------------------------------------------------------------------- learning onset
+
+
+def test_learning_onset_first_crossing_on_a_step():
+    ep = np.arange(9.0, 300.0, 10.0)  # validation after episodes 9, 19, ..., 299
+    v = np.where(ep < 95, 0.0, 1.0)  # first 1 at episode 99
+    # smoothed (3 points) at 99 is (0 + 1 + 1) / 3 >= 0.5: the first point that holds
+    assert stats.learning_onset(ep, v, window=50) == 99.0
+    # a late dip does not move a first-crossing onset
+    dip = v.copy()
+    dip[(ep > 200) & (ep < 240)] = 0.0
+    assert stats.learning_onset(ep, dip, window=50) == 99.0
+    # an early blip that does not hold for the window is not the onset
+    blip = v.copy()
+    blip[2:4] = 1.0
+    assert stats.learning_onset(ep, blip, window=50) == 99.0
+    # nothing learned / learned too late to see the window: inf (censored)
+    assert stats.learning_onset(ep, 1.0 - v, window=50) == np.inf
+    late = np.where(ep < 280, 0.0, 1.0)
+    assert stats.learning_onset(ep, late, window=50) == np.inf
+    assert np.isnan(stats.learning_onset(ep[:3], v[:3]))
+    with pytest.raises(ValueError, match="threshold"):
+        stats.learning_onset(ep, v, threshold=1.5)
+    with pytest.raises(ValueError, match="increasing"):
+        stats.learning_onset(ep[::-1], v)
+    np.testing.assert_array_equal(stats.learning_onsets(ep, np.vstack([v, dip])), [99.0, 99.0])
+
+
+def test_detrended_sd():
+    x = np.arange(10.0)
+    assert stats.detrended_sd(x, 2 * x + 1) == pytest.approx(0.0, abs=1e-12)
+    y = 2 * x + np.tile([1.0, -1.0], 5)
+    res = y - np.polyval(np.polyfit(x, y, 1), x)
+    assert stats.detrended_sd(x, y) == pytest.approx(np.sqrt(np.sum(res ** 2) / 8))
+    assert np.isnan(stats.detrended_sd(x[:2], y[:2]))
+
+
+# --------------------------------------------------------------------------- descriptive
 
 
 def test_a12_hand_computed():
     # pairs x>y: (3,2) -> 1; ties: (2,2), (3,3) -> 2; A = (1 + 0.5*2) / 9 = 2/9
     assert stats.a12([1, 2, 3], [2, 3, 4]) == pytest.approx(2 / 9)
-    assert stats.a12([2, 3, 4], [1, 2, 3]) == pytest.approx(1 - 2 / 9)
     assert stats.a12([5, 6], [1, 2]) == 1.0
-    assert stats.a12([1, 1], [1, 1]) == 0.5
-
-
-def test_a12_bootstrap_deterministic():
-    x, y = np.arange(10.0), np.arange(10.0) + 3
-    r1 = stats.a12_bootstrap_ci(x, y, np.random.default_rng(7), n_boot=200)
-    r2 = stats.a12_bootstrap_ci(x, y, np.random.default_rng(7), n_boot=200)
-    assert r1 == r2
-    est, lo, hi = r1
-    assert lo <= est <= hi
-    with pytest.raises(ValueError, match="equal lengths"):
-        stats.a12_bootstrap_ci(x, y[:5], np.random.default_rng(0), paired=True)
 
 
 def test_iqm_small_array():
@@ -64,124 +237,12 @@ def test_iqm_bootstrap_bit_identical_and_seed_level():
     assert a == b  # bit-identical
     assert a != c
     assert a[1] < a[0] < a[2]
-    # a single seed: resampling seeds cannot vary anything
     one = stats.iqm_bootstrap_ci(scores[:1], np.random.default_rng(0), n_boot=50)
     assert one[0] == one[1] == one[2]
     with pytest.raises(ValueError, match="2-D"):
         stats.iqm_bootstrap_ci(np.ones(5), np.random.default_rng(0))
     with pytest.raises(ValueError, match="n_boot"):
         stats.iqm_bootstrap_ci(scores, np.random.default_rng(0), n_boot=0)
-
-
-def test_holm_known_values():
-    # sorted p: 0.01*3 = 0.03, 0.03*2 = 0.06, 0.04*1 = 0.04 -> monotone max: 0.03, 0.06, 0.06
-    adj, rej = stats.holm([0.01, 0.04, 0.03])
-    np.testing.assert_allclose(adj, [0.03, 0.06, 0.06])
-    assert rej.tolist() == [True, False, False]
-    adj, rej = stats.holm([0.01, np.nan, 0.04])
-    np.testing.assert_allclose(adj, [0.02, np.nan, 0.04])
-    assert rej.tolist() == [True, False, True]
-
-
-def test_spearman_cluster_bootstrap():
-    sizes = np.array([15, 20, 25, 29])
-    rng = np.random.default_rng(1)
-    scores = sizes[None, :] * 0.1 + rng.normal(0, 0.05, size=(6, 4))
-    rho, lo, hi = stats.spearman_cluster_bootstrap(scores, sizes, np.random.default_rng(5), 300)
-    assert rho > 0.8 and lo > 0.5 and hi <= 1.0
-    again = stats.spearman_cluster_bootstrap(scores, sizes, np.random.default_rng(5), 300)
-    assert again == (rho, lo, hi)
-    with pytest.raises(ValueError, match="one per column"):
-        stats.spearman_cluster_bootstrap(scores, sizes[:3], np.random.default_rng(0))
-
-
-def test_spearman_perfect():
-    res = stats.spearman([1, 2, 3, 4], [2, 4, 8, 16], alternative="greater")
-    assert res.statistic == pytest.approx(1.0)
-
-
-def test_hinge_recovers_slope_change():
-    rng = np.random.default_rng(42)
-    sizes = np.arange(15, 31)
-    seeds = np.arange(8)
-    n = np.tile(sizes, seeds.size).astype(float)
-    g = np.repeat(seeds, sizes.size)
-    intercept = rng.normal(0, 0.2, size=seeds.size)[g]
-    y = 0.1 + 0.02 * n + 0.05 * np.maximum(0, n - 20) + intercept + rng.normal(0, 0.01, n.size)
-    res = stats.hinge_mixedlm(y, n, g, knot=20)
-    assert res.hinge_slope == pytest.approx(0.05, abs=0.005)
-    assert res.slope == pytest.approx(0.02, abs=0.005)
-    assert res.p_greater < 1e-6
-    assert res.p_less > 0.99
-    lo, hi = res.ci()
-    assert lo < 0.05 < hi
-    # no acceleration: the hinge slope is near zero and not significant at 1e-3
-    y0 = 0.02 * n + intercept + rng.normal(0, 0.01, n.size)
-    flat = stats.hinge_mixedlm(y0, n, g, knot=20)
-    assert abs(flat.hinge_slope) < 0.005
-    with pytest.raises(ValueError, match="each side"):
-        stats.hinge_mixedlm(y, np.full(n.size, 25.0), g, knot=20)
-    with pytest.raises(ValueError, match="lengths differ"):
-        stats.hinge_mixedlm(y, n[:-1], g, knot=20)
-
-
-def test_wilcoxon_paired():
-    x = np.arange(1.0, 11.0)
-    y = x + 1.0 + np.linspace(0, 0.5, 10)
-    assert stats.wilcoxon_paired(x, y, "less").p_value < 0.01
-    assert stats.wilcoxon_paired(x, y, "greater").p_value > 0.99
-    same = stats.wilcoxon_paired(x, x)
-    assert same.p_value == 1.0
-    with pytest.raises(ValueError, match="alternative"):
-        stats.wilcoxon_paired(x, y, "bigger")
-
-
-def test_one_sample_mean_test_constant_and_t():
-    assert stats.one_sample_mean_test(np.zeros(10), 1.0, "less").p_value == 0.0
-    assert stats.one_sample_mean_test(np.full(10, 2.0), 1.0, "less").p_value == 1.0
-    v = np.array([0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0])
-    # mean 0.25, sd 0.4629, t = (0.25 - 1) / (0.4629 / sqrt(8)) = -4.583
-    res = stats.one_sample_mean_test(v, 1.0, "less")
-    assert res.statistic == pytest.approx(-4.5826, abs=1e-3)
-    assert res.p_value < 0.01
-
-
-def test_learning_onset_step_curve():
-    # 50 zeros then 50 ones, window 10: s[j] averages episodes j..j+9 and first reaches the
-    # midpoint 0.5 at j = 45 (episodes 45..54 hold five ones), so the onset is episode 54.
-    curve = np.r_[np.zeros(50), np.ones(50)]
-    assert stats.learning_onset(curve, window=10) == 54.0
-    # no learning -> NaN
-    assert np.isnan(stats.learning_onset(np.r_[np.ones(50), np.zeros(50)], window=10))
-    # a dip below the midpoint late in training moves the onset after the dip
-    dip = curve.copy()
-    dip[80:90] = 0.0
-    assert stats.learning_onset(dip, window=10) > 85
-    onsets = stats.learning_onsets(np.vstack([curve, curve]), window=10)
-    assert onsets.tolist() == [54.0, 54.0]
-    with pytest.raises(ValueError, match="window"):
-        stats.learning_onset(curve, window=0)
-
-
-def test_mean_and_median_bootstrap():
-    rng = np.random.default_rng(3)
-    mean, lo, hi = stats.mean_bootstrap_ci(np.arange(10.0), rng, 200)
-    assert mean == 4.5 and lo < 4.5 < hi
-    m, lo, hi = stats.mean_bootstrap_ci(np.ones((4, 5)), np.random.default_rng(0), 20)
-    assert m.shape == (5,) and np.all(lo == 1) and np.all(hi == 1)
-    med, lo, hi = stats.median_bootstrap_ci([1.0, 2.0, 3.0, np.nan], np.random.default_rng(0), 50)
-    assert med == 2.0 and 1.0 <= lo <= hi <= 3.0
-
-
-def test_cluster_bootstrap_vectorised_matches_loop():
-    rng = np.random.default_rng(4)
-    sizes = np.array([15.0, 20.0, 25.0, 29.0])
-    scores = rng.normal(size=(5, 4)) + sizes * 0.05
-    idx = np.random.default_rng(8).integers(0, 5, size=(50, 5))
-    fast = stats._rowwise_spearman(np.broadcast_to(sizes, scores.shape)[idx].reshape(50, -1),
-                                   scores[idx].reshape(50, -1))
-    slow = np.array([stats._pooled_rho(sizes, scores[row]) for row in idx])
-    np.testing.assert_allclose(fast, slow, atol=1e-12)
 
 
 def test_iqm_bootstrap_nan_padded_equals_loop_definition():
@@ -196,12 +257,9 @@ def test_iqm_bootstrap_nan_padded_equals_loop_definition():
     np.testing.assert_allclose(a[1:], loop)
 
 
-def test_holm_matches_statsmodels():
-    rng = np.random.default_rng(11)
-    for m in (1, 2, 5, 17):
-        p = rng.uniform(0, 0.1, size=m)
-        p[0] = p[-1]  # a tie
-        ours, rej = stats.holm(p)
-        ref, ref_rej = stats.holm_statsmodels(p)
-        np.testing.assert_allclose(ours, ref, rtol=0, atol=1e-15)
-        assert rej.tolist() == ref_rej.tolist()
+def test_mean_bootstrap():
+    rng = np.random.default_rng(3)
+    mean, lo, hi = stats.mean_bootstrap_ci(np.arange(10.0), rng, 200)
+    assert mean == 4.5 and lo < 4.5 < hi
+    m, lo, hi = stats.mean_bootstrap_ci(np.ones((4, 5)), np.random.default_rng(0), 20)
+    assert m.shape == (5,) and np.all(lo == 1) and np.all(hi == 1)

@@ -1,4 +1,4 @@
-"""Statistics for the claims and figures: thin, tested wrappers over scipy/statsmodels.
+"""Statistics for the claims and figures: thin, tested functions over numpy/scipy.
 
 Every function states its array contract on the first line of its docstring.
 Every resampling function takes an explicit :class:`numpy.random.Generator`;
@@ -6,13 +6,29 @@ nothing here touches numpy's global RNG, so a fixed seed gives bit-identical
 confidence intervals. rliable is deliberately not used (it does not import
 under pandas 3); its interquartile mean and stratified bootstrap are
 re-implemented here in a few lines.
+
+The inference for learned policies treats **training seeds and evaluation
+episodes as crossed random factors** (:func:`crossed_contrast`): episode e
+starts from the same state for every seed, policy and swarm size, so an
+effect shared by all seeds at one start (or at one size) does not show in the
+spread between seeds and a plain t-test over seeds would be too sure of
+itself. The variance of a contrast therefore adds, by the method of moments,
+a seed part, an episode part and (for contrasts over N) a shared per-N part
+estimated from the lack of fit of the averaged curve, with Satterthwaite's
+degrees of freedom. Exact sign tests (:func:`sign_test`) serve the claims
+whose unit is one number per seed (learning onsets, per-seed trends over
+training); their smallest attainable p-value is ``0.5 ** n``
+(:func:`sign_test_floor`), which the claims layer turns into "underpowered by
+design" when it cannot reach the adjusted alpha.
 """
 
 from __future__ import annotations
 
 import logging
+import math
 import warnings
-from dataclasses import dataclass
+from collections.abc import Sequence
+from dataclasses import dataclass, field
 
 import numpy as np
 import pandas as pd
@@ -23,24 +39,26 @@ logger = logging.getLogger(__name__)
 
 __all__ = [
     "TestResult",
-    "HingeResult",
+    "CrossedResult",
     "check_scores",
-    "page_trend",
-    "spearman",
-    "spearman_cluster_bootstrap",
-    "hinge_mixedlm",
+    "seed_episode_matrix",
+    "crossed_contrast",
+    "crossed_mean",
+    "linear_design",
+    "slope_contrast",
+    "sign_test",
+    "sign_test_floor",
+    "sign_test_seeds_needed",
+    "median_ci_exact",
     "holm",
     "holm_statsmodels",
     "a12",
-    "a12_bootstrap_ci",
     "iqm",
     "iqm_bootstrap_ci",
     "mean_bootstrap_ci",
-    "median_bootstrap_ci",
-    "wilcoxon_paired",
-    "one_sample_mean_test",
     "learning_onset",
     "learning_onsets",
+    "detrended_sd",
     "ALTERNATIVES",
 ]
 
@@ -52,10 +70,10 @@ class TestResult:
     """Outcome of one hypothesis test.
 
     Attributes:
-        statistic: The test statistic (Page's L, Spearman's rho, Wilcoxon's W, ...).
+        statistic: The test statistic (t, number of positive signs, ...).
         p_value: The p-value under the stated alternative.
         alternative: ``"two-sided"``, ``"less"`` or ``"greater"``.
-        n: Number of independent units the test used (blocks, pairs, seeds).
+        n: Number of independent units the test used (seeds, episodes).
 
     """
 
@@ -68,38 +86,77 @@ class TestResult:
 
 
 @dataclass(frozen=True)
-class HingeResult:
-    """Fixed-knot hinge model ``y ~ n + max(0, n - knot)`` with a random intercept.
+class CrossedResult:
+    """A contrast over a seeds x episodes (x sizes) design, with its crossed variance.
 
     Attributes:
-        slope: Slope of ``y`` in ``n`` below the knot.
-        hinge_slope: Change of slope beyond the knot (the acceleration).
-        hinge_se: Standard error of ``hinge_slope``.
-        p_greater: One-sided p-value for ``hinge_slope > 0`` (Wald z).
-        p_less: One-sided p-value for ``hinge_slope < 0`` (Wald z).
-        p_two_sided: Two-sided p-value for ``hinge_slope != 0``.
-        knot: The knot.
-        n_groups: Number of groups (seeds).
-        n_obs: Number of observations.
-        converged: Whether the MixedLM optimiser reported convergence.
+        estimate: The contrast averaged over seeds and episodes (for two
+            groups: group a minus group b).
+        se: Its standard error (square root of the method-of-moments variance).
+        df: Satterthwaite degrees of freedom of ``se``.
+        n_seeds: Seeds per group, e.g. ``(8,)`` or ``(3, 8)``.
+        n_episodes: Episodes shared by every seed (and group).
+        components: Variance of the estimate by source: ``seeds``,
+            ``episodes`` and ``shared_n`` (the shared per-N part; 0 when
+            not estimated or estimated negative).
 
     """
 
-    slope: float
-    hinge_slope: float
-    hinge_se: float
-    p_greater: float
-    p_less: float
-    p_two_sided: float
-    knot: float
-    n_groups: int
-    n_obs: int
-    converged: bool
+    estimate: float
+    se: float
+    df: float
+    n_seeds: tuple[int, ...]
+    n_episodes: int
+    components: dict[str, float] = field(default_factory=dict)
+
+    @property
+    def t(self) -> float:
+        """The t statistic ``estimate / se`` (+-inf or 0 when se is 0)."""
+        if self.se > 0:
+            return self.estimate / self.se
+        return 0.0 if self.estimate == 0 else math.copysign(math.inf, self.estimate)
+
+    def p_value(self, alternative: str = "two-sided") -> float:
+        """P-value of ``estimate = 0`` against ``alternative`` (t with ``df``)."""
+        _check_alternative(alternative)
+        t = self.t
+        if not np.isfinite(t):  # zero variance: the sign decides exactly
+            hit = {"greater": t > 0, "less": t < 0, "two-sided": True}[alternative]
+            return 0.0 if hit else 1.0
+        if self.se == 0:
+            return 1.0
+        if alternative == "greater":
+            return float(scipy.stats.t.sf(t, self.df))
+        if alternative == "less":
+            return float(scipy.stats.t.cdf(t, self.df))
+        return float(min(1.0, 2 * scipy.stats.t.sf(abs(t), self.df)))
 
     def ci(self, level: float = 0.95) -> tuple[float, float]:
-        """Wald confidence interval of the hinge slope at ``level``."""
-        z = scipy.stats.norm.ppf(0.5 + level / 2)
-        return self.hinge_slope - z * self.hinge_se, self.hinge_slope + z * self.hinge_se
+        """Two-sided t-interval at ``level``, the inversion of :meth:`p_value`."""
+        if not 0.0 < level < 1.0:
+            raise ValueError(f"level: must be in (0, 1), got {level}")
+        if self.se == 0:
+            return self.estimate, self.estimate
+        q = float(scipy.stats.t.ppf(0.5 + level / 2, self.df))
+        return self.estimate - q * self.se, self.estimate + q * self.se
+
+    def seeds_needed(self, alpha: float, power: float = 0.8) -> int | None:
+        """Seeds per group that would give ``power`` at ``alpha`` (one-sided) for this estimate.
+
+        A planning figure, not a test: it scales the seed part of the variance
+        by ``n_seeds / S`` and keeps the episode and shared-N parts, with the
+        normal approximation. ``None`` when the estimate is 0 or no number of
+        seeds suffices (the episode and shared-N parts alone are too large).
+        """
+        if self.estimate == 0 or not np.isfinite(self.se):
+            return None
+        need = (abs(self.estimate) / (scipy.stats.norm.ppf(1 - alpha)
+                                      + scipy.stats.norm.ppf(power))) ** 2  # allowed variance
+        fixed = self.components.get("episodes", 0.0) + self.components.get("shared_n", 0.0)
+        seed_var = self.components.get("seeds", 0.0) * max(self.n_seeds)
+        if need <= fixed:
+            return None
+        return max(2, math.ceil(seed_var / (need - fixed)))
 
 
 # --------------------------------------------------------------------------- checks
@@ -172,180 +229,273 @@ def _percentile_ci(samples: np.ndarray, level: float) -> tuple[float, float]:
     return float(lo), float(hi)
 
 
-# --------------------------------------------------------------------------- trend tests
+# --------------------------------------------------------------------------- crossed designs
 
 
-def page_trend(scores: np.ndarray, increasing: bool = True) -> TestResult:
-    """scores: array (n_seeds, n_sizes), seeds are blocks, sizes in ascending order.
+def linear_design(sizes: np.ndarray, knot: float | None = None,
+                  quadratic: bool = False) -> np.ndarray:
+    """sizes: array (n_sizes,); design matrix (n_sizes, p) ``[1, n (, n^2) (, max(0, n - knot))]``.
 
-    Page's L test (``scipy.stats.page_trend_test``) for an ordered alternative
-    across the columns: the default alternative is that scores increase from
-    the first column to the last; ``increasing=False`` tests a decrease. The
-    test is one-sided by construction.
+    Columns are centred and scaled (``(n - mean) / sd``) before squaring, so the
+    quadratic term is well conditioned; contrasts returned by
+    :func:`slope_contrast` are in the units of ``n`` itself.
+    """
+    n = _check_1d(sizes, "sizes", 2)
+    z = (n - n.mean()) / (n.std() or 1.0)
+    cols = [np.ones_like(n), z]
+    if quadratic:
+        cols.append(z * z)
+    if knot is not None:
+        cols.append(np.maximum(0.0, n - float(knot)))
+    return np.column_stack(cols)
+
+
+def slope_contrast(design: np.ndarray, column: int) -> np.ndarray:
+    """design: array (n_sizes, p); the row of the least-squares map for coefficient ``column``.
+
+    ``contrast @ y`` is the OLS coefficient of that column for a curve
+    ``y`` (n_sizes,). For :func:`linear_design`'s column 1 it is rescaled to
+    the slope per unit of ``n``.
+    """
+    x = np.asarray(design, float)
+    if x.ndim != 2 or x.shape[0] <= x.shape[1]:
+        raise ValueError(f"design: need more sizes than parameters, got shape {x.shape}")
+    if np.linalg.matrix_rank(x) < x.shape[1]:
+        raise ValueError("design: columns are collinear at these sizes")
+    return np.linalg.pinv(x)[column]
+
+
+def _groups(groups: Sequence[np.ndarray]) -> list[np.ndarray]:
+    out = []
+    for k, y in enumerate(groups):
+        a = np.asarray(y, dtype=float)
+        if a.ndim == 2:
+            a = a[:, None, :]
+        if a.ndim != 3:
+            raise ValueError(f"groups[{k}]: expected (n_seeds, n_episodes) or "
+                             f"(n_seeds, n_sizes, n_episodes), got shape {a.shape}")
+        if not np.all(np.isfinite(a)):
+            raise ValueError(f"groups[{k}]: contains NaN or inf (complete seeds x sizes x "
+                             "episodes arrays only)")
+        out.append(a)
+    if not out:
+        raise ValueError("groups: need at least one array")
+    if len({a.shape[1:] for a in out}) != 1:
+        raise ValueError(f"groups: sizes x episodes differ {[a.shape for a in out]}")
+    return out
+
+
+def crossed_contrast(
+    groups: Sequence[np.ndarray],
+    contrast: np.ndarray | None = None,
+    design: np.ndarray | None = None,
+    signs: Sequence[float] | None = None,
+) -> CrossedResult:
+    """groups: arrays (n_seeds_k, n_sizes, n_episodes); a contrast over N with crossed variance.
+
+    The estimate is ``sum_k signs[k] * mean_{s,e}(contrast @ y_k[s, :, e])``:
+    one group (a policy, or a per-episode difference of two policies run by
+    the same seeds) or two groups with independent seeds (``signs = (1, -1)``)
+    evaluated on the same episodes. Its variance, by the method of moments
+    under the crossed random-effects model
+    ``y_k[s, n, e] = mu_k(n) + seed_k[s](n) + episode_k[e](n) + shared_k[n] + noise``:
+
+    * seeds: ``max(0, MS_seed - MS_seed x episode) / (S_k E)`` per group;
+    * episodes: the sample variance over episodes of the signed seed-mean
+      contrast, divided by E (effects of a start shared by every seed);
+    * shared per N (only with ``design``, for contrasts over N): the part of
+      the lack of fit of the averaged curve around ``design`` that the seed
+      and episode interactions do not explain, times ``||contrast||^2``.
+      It catches effects shared by every seed and episode at one size,
+      which no spread between seeds or episodes can show.
+
+    Satterthwaite's formula gives the degrees of freedom of the sum.
 
     Args:
-        scores: One row per seed (block), one column per swarm size (treatment),
-            columns sorted by size. Rows with any NaN are dropped.
-        increasing: Direction of the predicted trend.
+        groups: One array per group. 2-D arrays (n_seeds, n_episodes) are
+            one size (``contrast`` defaults to ``[1]``).
+        contrast: Weights over sizes (n_sizes,); default the mean over sizes.
+        design: Design matrix (n_sizes, p) whose residual space estimates the
+            shared per-N part; ``None`` leaves that part out.
+        signs: Weight of each group (default ``+1`` for one group, ``(+1,
+            -1)`` for two).
 
     Returns:
-        Page's L and its one-sided p-value; ``n`` is the number of complete blocks.
+        The estimate with its standard error and df.
 
     Raises:
-        ValueError: On a bad shape, fewer than 2 complete blocks or 3 columns.
+        ValueError: On bad shapes, NaN, or a design with no residual degrees
+            of freedom.
+
+    Shapes:
+        groups[k]: (S_k, J, E); contrast: (J,); design: (J, p).
 
     """
-    arr = check_scores(scores, min_cols=3)
-    arr = arr[np.all(np.isfinite(arr), axis=1)]
-    if arr.shape[0] < 2:
-        raise ValueError("scores: Page's test needs at least 2 complete rows (seeds)")
-    data = arr if increasing else arr[:, ::-1]
-    res = scipy.stats.page_trend_test(data)
-    return TestResult(float(res.statistic), float(res.pvalue),
-                      "greater" if increasing else "less", int(arr.shape[0]))
+    ys = _groups(groups)
+    _, n_sizes, n_ep = ys[0].shape
+    w = np.ones(len(ys)) if signs is None else np.asarray(signs, float)
+    if signs is None and len(ys) == 2:
+        w = np.array([1.0, -1.0])
+    if w.shape != (len(ys),):
+        raise ValueError(f"signs: expected {len(ys)} values, got {w.shape}")
+    c = (np.full(n_sizes, 1.0 / n_sizes) if contrast is None
+         else _check_1d(contrast, "contrast", n_sizes))
+    if c.size != n_sizes:
+        raise ValueError(f"contrast: expected {n_sizes} weights, got {c.size}")
+    terms: list[tuple[float, float, float, str]] = []  # (coefficient, mean square, df, part)
+    b = [np.einsum("sje,j->se", y, c) for y in ys]  # (S_k, E)
+    estimate = float(sum(wk * bk.mean() for wk, bk in zip(w, b, strict=True)))
+    for wk, bk in zip(w, b, strict=True):
+        s = bk.shape[0]
+        if s < 2:
+            continue
+        rs = bk.mean(axis=1)
+        ms_s = n_ep * float(np.sum((rs - rs.mean()) ** 2)) / (s - 1)
+        if n_ep < 2:
+            terms.append((wk * wk / s, ms_s, s - 1, "seeds"))
+            continue
+        inter = bk - rs[:, None] - bk.mean(axis=0)[None, :] + bk.mean()
+        ms_se = float(np.sum(inter ** 2)) / ((s - 1) * (n_ep - 1))
+        if ms_s > ms_se:
+            k = wk * wk / (s * n_ep)
+            terms += [(k, ms_s, s - 1, "seeds"), (-k, ms_se, (s - 1) * (n_ep - 1), "seeds")]
+    if n_ep >= 2:
+        delta = sum(wk * bk.mean(axis=0) for wk, bk in zip(w, b, strict=True))
+        terms.append((1.0 / n_ep, float(np.var(delta, ddof=1)), n_ep - 1, "episodes"))
+    if design is not None:
+        terms += _shared_n_terms(ys, w, np.asarray(design, float), float(c @ c))
+    var = sum(k * ms for k, ms, _, _ in terms)
+    if not var > 0:
+        var, df = 0.0, math.inf
+    else:
+        den = sum((k * ms) ** 2 / d for k, ms, d, _ in terms if d > 0 and ms > 0)
+        df = var * var / den if den > 0 else math.inf
+    parts = {p: float(sum(k * ms for k, ms, _, q in terms if q == p))
+             for p in ("seeds", "episodes", "shared_n")}
+    return CrossedResult(estimate, math.sqrt(max(var, 0.0)), float(df),
+                         tuple(int(y.shape[0]) for y in ys), int(n_ep), parts)
 
 
-def spearman(x: np.ndarray, y: np.ndarray, alternative: str = "two-sided") -> TestResult:
-    """x, y: arrays (n,), paired observations; Spearman's rho (``scipy.stats.spearmanr``).
+def _shared_n_terms(ys: list[np.ndarray], w: np.ndarray, design: np.ndarray,
+                    c2: float) -> list[tuple[float, float, float, str]]:
+    """Method-of-moments terms of the shared per-N variance (see :func:`crossed_contrast`)."""
+    n_sizes = ys[0].shape[1]
+    n_ep = ys[0].shape[2]
+    if design.shape[0] != n_sizes:
+        raise ValueError(f"design: expected {n_sizes} rows, got {design.shape[0]}")
+    q = n_sizes - np.linalg.matrix_rank(design)
+    if q < 1:
+        raise ValueError(f"design: no residual degrees of freedom with {n_sizes} sizes")
+    proj = np.eye(n_sizes) - design @ np.linalg.pinv(design)
+    r = [np.einsum("ij,sje->sie", proj, y) for y in ys]
+    d = sum(wk * rk.mean(axis=(0, 2)) for wk, rk in zip(w, r, strict=True))  # (J,)
+    terms = [(c2, float(np.sum(d ** 2)) / q, q, "shared_n")]
+    m_ne = sum(wk * rk.mean(axis=0) for wk, rk in zip(w, r, strict=True))  # (J, E)
+    if n_ep >= 2:
+        ms_ne = float(np.sum((m_ne - d[:, None]) ** 2)) / ((n_ep - 1) * q)
+        terms.append((-c2 / n_ep, ms_ne, (n_ep - 1) * q, "shared_n"))
+    for wk, rk in zip(w, r, strict=True):
+        s = rk.shape[0]
+        if s < 2:
+            continue
+        r_sn = rk.mean(axis=2)
+        r_n = rk.mean(axis=(0, 2))
+        ms_ns = n_ep * float(np.sum((r_sn - r_n[None, :]) ** 2)) / ((s - 1) * q)
+        terms.append((-c2 * wk * wk / (s * n_ep), ms_ns, (s - 1) * q, "shared_n"))
+        if n_ep >= 2:
+            r_ne = rk.mean(axis=0)
+            res = rk - r_sn[:, :, None] - r_ne[None] + r_n[None, :, None]
+            ms_nse = float(np.sum(res ** 2)) / ((s - 1) * (n_ep - 1) * q)
+            terms.append((c2 * wk * wk / (s * n_ep), ms_nse, (s - 1) * (n_ep - 1) * q,
+                          "shared_n"))
+    if sum(k * ms for k, ms, _, _ in terms) <= 0:
+        return []  # estimated negative: no evidence of a shared per-N part
+    return terms
+
+
+def crossed_mean(y: np.ndarray) -> CrossedResult:
+    """y: array (n_seeds, n_episodes); its mean with the crossed seeds x episodes variance.
+
+    Shorthand for :func:`crossed_contrast` of one group at one size.
+    """
+    return crossed_contrast([np.asarray(y, float)])
+
+
+# --------------------------------------------------------------------------- exact tests
+
+
+def sign_test(x: np.ndarray, alternative: str = "greater", mu: float = 0.0) -> TestResult:
+    """x: array (n,), one value per independent unit; exact sign test of median(x) = mu.
+
+    ``alternative="greater"`` tests that the median exceeds ``mu``. Values
+    equal to ``mu`` are dropped (the usual convention); +-inf is allowed (a
+    censored value lies on its side of any finite ``mu``). The statistic is
+    the number of values above ``mu``.
 
     Args:
-        x: First variable.
-        y: Second variable, same length.
-        alternative: ``"two-sided"``, ``"greater"`` (rho > 0) or ``"less"``.
+        x: The sample; NaN values are dropped.
+        alternative: ``"two-sided"``, ``"less"`` or ``"greater"``.
+        mu: The median under the null hypothesis.
 
     Returns:
-        rho and its p-value. Note the p-value assumes independent pairs; for
-        curves over N use :func:`spearman_cluster_bootstrap` for the CI.
+        Count above ``mu`` and the exact binomial p-value; ``n`` counts the
+        non-tied values.
 
     """
     _check_alternative(alternative)
-    x = _check_1d(x, "x", 3)
-    y = _check_1d(y, "y", 3)
-    if x.shape != y.shape:
-        raise ValueError(f"x and y: lengths differ ({x.size} vs {y.size})")
-    res = scipy.stats.spearmanr(x, y, alternative=alternative)
-    return TestResult(float(res.statistic), float(res.pvalue), alternative, int(x.size))
+    v = _check_1d(x, "x", 0)
+    v = v[~np.isnan(v)]
+    d = v - mu
+    d = d[d != 0]
+    n = int(d.size)
+    if n == 0:
+        return TestResult(0.0, 1.0, alternative, 0)
+    k = int(np.sum(d > 0))
+    res = scipy.stats.binomtest(k, n, 0.5, alternative=alternative)
+    return TestResult(float(k), float(res.pvalue), alternative, n)
 
 
-def _pooled_rho(sizes: np.ndarray, scores: np.ndarray) -> float:
-    xs = np.broadcast_to(sizes, scores.shape).ravel()
-    ys = scores.ravel()
-    ok = np.isfinite(ys)
-    if ok.sum() < 3 or np.ptp(ys[ok]) == 0 or np.ptp(xs[ok]) == 0:
-        return float("nan")
-    return float(scipy.stats.spearmanr(xs[ok], ys[ok]).statistic)
+def sign_test_floor(n: int, two_sided: bool = False) -> float:
+    """n: number of units; the smallest p-value an exact sign test on n units can return."""
+    if n < 1:
+        return 1.0
+    return min(1.0, (2.0 if two_sided else 1.0) * 0.5 ** int(n))
 
 
-def spearman_cluster_bootstrap(
-    scores: np.ndarray,
-    sizes: np.ndarray,
-    rng: np.random.Generator,
-    n_boot: int = 2000,
-    level: float = 0.95,
-) -> tuple[float, float, float]:
-    """scores: array (n_seeds, n_sizes), sizes: array (n_sizes,); pooled rho and its CI.
+def sign_test_seeds_needed(alpha: float, two_sided: bool = False) -> int:
+    """The fewest units whose sign-test floor (:func:`sign_test_floor`) is at most ``alpha``."""
+    if not 0 < alpha < 1:
+        raise ValueError(f"alpha: must be in (0, 1), got {alpha}")
+    return max(1, math.ceil(math.log2((2.0 if two_sided else 1.0) / alpha) - 1e-12))
 
-    Spearman's rho between swarm size and score over all (seed, size) points,
-    with a seed-level cluster bootstrap: whole seeds are drawn with
-    replacement, so each seed's curve over N stays intact, and the percentile
-    interval of the resampled rho is returned.
 
-    Args:
-        scores: One row per seed, one column per size. NaN cells are ignored.
-        sizes: The swarm size of each column.
-        rng: Source of randomness (the only one used).
-        n_boot: Bootstrap replicates.
-        level: Confidence level.
+def median_ci_exact(x: np.ndarray, level: float = 0.95) -> tuple[float, float, float, float]:
+    """x: array (n,); the median with the distribution-free order-statistic interval.
+
+    The interval ``[x_(j), x_(n + 1 - j)]`` with the largest j whose coverage
+    ``1 - 2 P(Binom(n, 1/2) < j)`` is at least ``level``; it is the
+    inversion of the sign test. With too few values for ``level`` it is the
+    range ``[min, max]`` and its (lower) coverage is returned, so a reader
+    sees how much the interval is worth. +-inf values are allowed.
 
     Returns:
-        ``(rho, ci_low, ci_high)``.
+        ``(median, ci_low, ci_high, coverage)``; NaN for an empty sample.
 
     """
-    arr = check_scores(scores, min_rows=2, min_cols=2)
-    sizes = _check_1d(sizes, "sizes")
-    if sizes.size != arr.shape[1]:
-        raise ValueError(
-            f"sizes: expected {arr.shape[1]} values (one per column), got {sizes.size}"
-        )
-    _check_boot(n_boot, level)
-    rho = _pooled_rho(sizes, arr)
-    n_seeds = arr.shape[0]
-    idx = rng.integers(0, n_seeds, size=(int(n_boot), n_seeds))
-    if np.all(np.isfinite(arr)):
-        boot = _rowwise_spearman(np.broadcast_to(sizes, arr.shape)[idx].reshape(len(idx), -1),
-                                 arr[idx].reshape(len(idx), -1))
-    else:
-        boot = np.array([_pooled_rho(sizes, arr[row]) for row in idx])
-    lo, hi = _percentile_ci(boot, level)
-    return rho, lo, hi
-
-
-def _rowwise_spearman(x: np.ndarray, y: np.ndarray) -> np.ndarray:
-    """x, y: arrays (n_rows, n); Spearman's rho of each row pair (Pearson of average ranks)."""
-    rx = scipy.stats.rankdata(x, axis=1)
-    ry = scipy.stats.rankdata(y, axis=1)
-    rx = rx - rx.mean(axis=1, keepdims=True)
-    ry = ry - ry.mean(axis=1, keepdims=True)
-    den = np.sqrt((rx * rx).sum(axis=1) * (ry * ry).sum(axis=1))
-    with np.errstate(invalid="ignore", divide="ignore"):
-        return np.where(den > 0, (rx * ry).sum(axis=1) / den, np.nan)
-
-
-def hinge_mixedlm(
-    y: np.ndarray, n: np.ndarray, groups: np.ndarray, knot: float
-) -> HingeResult:
-    """y, n, groups: arrays (n_obs,); fits ``y ~ n + max(0, n - knot) + (1 | group)``.
-
-    A linear mixed model (``statsmodels`` ``smf.mixedlm``, REML) with a fixed
-    knot and a random intercept per group (seed). The coefficient of the hinge
-    term is the change in slope beyond the knot; its Wald z gives the p-values.
-
-    Args:
-        y: Response (e.g. per-seed mean terminal distance at a size).
-        n: Swarm size of each observation.
-        groups: Group label (seed) of each observation.
-        knot: Fixed knot (e.g. 2 x N_train = 20).
-
-    Returns:
-        The fitted slopes, SE and p-values.
-
-    Raises:
-        ValueError: On length mismatch, fewer than 2 groups, or no sizes on
-            both sides of the knot.
-
-    """
-    import statsmodels.formula.api as smf
-
-    y = _check_1d(y, "y", 4)
-    n = _check_1d(n, "n", 4)
-    g = np.asarray(groups)
-    if not (y.size == n.size == g.size):
-        raise ValueError(f"y, n, groups: lengths differ ({y.size}, {n.size}, {g.size})")
-    ok = np.isfinite(y) & np.isfinite(n)
-    df = pd.DataFrame({"y": y[ok], "n": n[ok], "group": g[ok]})
-    df["hinge"] = np.maximum(0.0, df["n"] - float(knot))
-    if df["group"].nunique() < 2:
-        raise ValueError("groups: the hinge MixedLM needs at least 2 groups (seeds)")
-    if (df["n"] <= knot).sum() == 0 or df["n"].gt(knot).sum() == 0 or df["n"].nunique() < 3:
-        raise ValueError(f"n: need at least 3 distinct sizes with some on each side of knot {knot}")
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        model = smf.mixedlm("y ~ n + hinge", df, groups=df["group"])
-        fit = model.fit(reml=True)
-    b = float(fit.params["hinge"])
-    se = float(fit.bse["hinge"])
-    if not np.isfinite(se) or se <= 0:
-        p_g = p_l = p_2 = float("nan")
-    else:
-        z = b / se
-        p_g = float(scipy.stats.norm.sf(z))
-        p_l = float(scipy.stats.norm.cdf(z))
-        p_2 = float(2 * scipy.stats.norm.sf(abs(z)))
-    return HingeResult(
-        slope=float(fit.params["n"]), hinge_slope=b, hinge_se=se, p_greater=p_g, p_less=p_l,
-        p_two_sided=p_2, knot=float(knot), n_groups=int(df["group"].nunique()),
-        n_obs=int(len(df)), converged=bool(getattr(fit, "converged", True)),
-    )
+    v = _check_1d(x, "x", 0)
+    v = np.sort(v[~np.isnan(v)])
+    n = v.size
+    if n == 0:
+        return float("nan"), float("nan"), float("nan"), float("nan")
+    med = float(np.median(v))
+    best_j, cover = 1, 1 - 2 * 0.5 ** n
+    for j in range(1, n // 2 + 1):
+        cov = 1 - 2 * float(scipy.stats.binom.cdf(j - 1, n, 0.5))
+        if cov >= level:
+            best_j, cover = j, cov
+        else:
+            break
+    return med, float(v[best_j - 1]), float(v[n - best_j]), float(cover)
 
 
 # --------------------------------------------------------------------------- multiplicity
@@ -413,48 +563,6 @@ def a12(x: np.ndarray, y: np.ndarray) -> float:
     y = _check_1d(y, "y")
     diff = x[:, None] - y[None, :]
     return float(((diff > 0).sum() + 0.5 * (diff == 0).sum()) / diff.size)
-
-
-def a12_bootstrap_ci(
-    x: np.ndarray,
-    y: np.ndarray,
-    rng: np.random.Generator,
-    n_boot: int = 2000,
-    level: float = 0.95,
-    paired: bool = False,
-) -> tuple[float, float, float]:
-    """x: array (n,), y: array (m,) (m == n if paired); A12 and its percentile bootstrap CI.
-
-    Args:
-        x: First sample.
-        y: Second sample.
-        rng: Source of randomness.
-        n_boot: Bootstrap replicates.
-        level: Confidence level.
-        paired: Resample pairs (same index in x and y) instead of each sample
-            independently.
-
-    Returns:
-        ``(a12, ci_low, ci_high)``.
-
-    """
-    x = _check_1d(x, "x")
-    y = _check_1d(y, "y")
-    _check_boot(n_boot, level)
-    if paired and x.size != y.size:
-        raise ValueError(f"x and y: paired samples need equal lengths ({x.size} vs {y.size})")
-    est = a12(x, y)
-    ix = rng.integers(0, x.size, size=(int(n_boot), x.size))
-    iy = ix if paired else rng.integers(0, y.size, size=(int(n_boot), y.size))
-    boot = np.empty(int(n_boot))
-    chunk = max(1, 2_000_000 // (x.size * y.size))  # bound memory of the (b, n, m) block
-    for start in range(0, int(n_boot), chunk):
-        sl = slice(start, start + chunk)
-        diff = x[ix[sl]][:, :, None] - y[iy[sl]][:, None, :]
-        boot[sl] = ((diff > 0).sum(axis=(1, 2)) + 0.5 * (diff == 0).sum(axis=(1, 2))) / (
-            x.size * y.size)
-    lo, hi = _percentile_ci(boot, level)
-    return est, lo, hi
 
 
 def iqm(x: np.ndarray) -> float:
@@ -551,150 +659,104 @@ def mean_bootstrap_ci(
     return mean, lo, hi
 
 
-def median_bootstrap_ci(
-    values: np.ndarray, rng: np.random.Generator, n_boot: int = 2000, level: float = 0.95
-) -> tuple[float, float, float]:
-    """values: array (n,); median with a percentile bootstrap CI (NaN values dropped).
-
-    Args:
-        values: Sample (e.g. one learning-onset episode per seed).
-        rng: Source of randomness.
-        n_boot: Bootstrap replicates.
-        level: Confidence level.
-
-    Returns:
-        ``(median, ci_low, ci_high)``.
-
-    """
-    _check_boot(n_boot, level)
-    v = _check_1d(values, "values", 0)
-    v = v[np.isfinite(v)]
-    if v.size == 0:
-        return float("nan"), float("nan"), float("nan")
-    idx = rng.integers(0, v.size, size=(int(n_boot), v.size))
-    lo, hi = _percentile_ci(np.median(v[idx], axis=1), level)
-    return float(np.median(v)), lo, hi
-
-
-# --------------------------------------------------------------------------- paired tests
-
-
-def wilcoxon_paired(
-    x: np.ndarray, y: np.ndarray, alternative: str = "two-sided"
-) -> TestResult:
-    """x, y: arrays (n,), paired (same episode); Wilcoxon signed-rank on x - y.
-
-    ``alternative="less"`` tests that x tends to be smaller than y. Pairs with a
-    NaN are dropped; if every difference is zero the p-value is 1 (no evidence
-    either way) rather than scipy's error.
-
-    Args:
-        x: First member of each pair.
-        y: Second member of each pair.
-        alternative: ``"two-sided"``, ``"less"`` or ``"greater"``.
-
-    Returns:
-        W and its p-value; ``n`` is the number of pairs used.
-
-    """
-    _check_alternative(alternative)
-    x = _check_1d(x, "x")
-    y = _check_1d(y, "y")
-    if x.shape != y.shape:
-        raise ValueError(f"x and y: paired samples need equal lengths ({x.size} vs {y.size})")
-    ok = np.isfinite(x) & np.isfinite(y)
-    d = x[ok] - y[ok]
-    if d.size == 0:
-        return TestResult(float("nan"), float("nan"), alternative, 0)
-    if np.all(d == 0):
-        return TestResult(0.0, 1.0, alternative, int(d.size))
-    res = scipy.stats.wilcoxon(d, alternative=alternative, zero_method="wilcox")
-    return TestResult(float(res.statistic), float(res.pvalue), alternative, int(d.size))
-
-
-def one_sample_mean_test(
-    values: np.ndarray, threshold: float, alternative: str = "less"
-) -> TestResult:
-    """values: array (n,); one-sample t-test of mean(values) against ``threshold``.
-
-    ``alternative="less"`` tests mean < threshold. With zero variance the
-    answer is exact: p = 0 if the constant lies on the alternative's side of
-    the threshold, else 1.
-
-    Args:
-        values: Sample (e.g. per-episode collision counts).
-        threshold: The value under the null hypothesis.
-        alternative: ``"two-sided"``, ``"less"`` or ``"greater"``.
-
-    Returns:
-        t and its p-value.
-
-    """
-    _check_alternative(alternative)
-    v = _check_1d(values, "values", 0)
-    v = v[np.isfinite(v)]
-    if v.size == 0:
-        return TestResult(float("nan"), float("nan"), alternative, 0)
-    if v.size == 1 or np.ptp(v) == 0:
-        m = float(v.mean())
-        side = {"less": m < threshold, "greater": m > threshold, "two-sided": m != threshold}
-        stat = float(np.sign(m - threshold) * np.inf) if m != threshold else 0.0
-        return TestResult(stat, 0.0 if side[alternative] else 1.0, alternative, int(v.size))
-    res = scipy.stats.ttest_1samp(v, threshold, alternative=alternative)
-    return TestResult(float(res.statistic), float(res.pvalue), alternative, int(v.size))
 
 
 # --------------------------------------------------------------------------- learning onset
 
 
-def learning_onset(curve: np.ndarray, window: int = 20) -> float:
-    """curve: array (n_episodes,), one seed's return per episode; the onset episode or NaN.
+def _centred_mean(v: np.ndarray, points: int) -> np.ndarray:
+    """v: array (n,); centred moving average over ``points`` values (shrinking at the ends)."""
+    h = max(0, (int(points) - 1) // 2)
+    csum = np.concatenate([[0.0], np.cumsum(v)])
+    idx = np.arange(v.size)
+    lo = np.maximum(0, idx - h)
+    hi = np.minimum(v.size, idx + h + 1)
+    return (csum[hi] - csum[lo]) / (hi - lo)
 
-    Definition: ``s`` is the trailing moving average of the return over
-    ``window`` episodes (``s[t]`` averages episodes ``t - window + 1 .. t``,
-    defined from ``t = window - 1``). The initial level is ``s[window - 1]``
-    (the first ``window`` episodes), the final level is ``s[-1]`` (the last
-    ``window`` episodes) and the midpoint is their mean. The onset is the first
-    episode ``t`` from which ``s`` stays at or above the midpoint until the end
-    of training: "after this episode the smoothed return never falls back to
-    halfway". If the final level does not exceed the initial level, nothing
-    was learned and the onset is NaN.
+
+def learning_onset(episodes: np.ndarray, values: np.ndarray, window: float = 50,
+                   threshold: float = 0.5, smooth: int = 3, initial_fraction: float = 0.1,
+                   final_fraction: float = 0.25) -> float:
+    """episodes, values: arrays (n_points,), one seed's validation curve; its onset episode.
+
+    Definition (first crossing that holds): the curve is smoothed by a centred
+    moving average over ``smooth`` points (no lag: a trailing mean would put
+    every onset half a window late). The initial level is the median of the
+    first ``initial_fraction`` of the points, the final level the median of the
+    last ``final_fraction`` (a median, so late dips do not move it). The
+    level to cross is ``initial + threshold * (final - initial)``. The onset is
+    the first point's episode t at which the smoothed curve is at or above the
+    level at every point in ``[t, t + window]`` episodes. Later dips below
+    the level do not move it; that is what makes it a first-crossing
+    estimator rather than a last-dip one.
 
     Args:
-        curve: Collective return per training episode (episode order).
-        window: Smoothing window in episodes (>= 1, <= n_episodes).
+        episodes: Episode of each point, increasing (validation rounds).
+        values: The curve (e.g. greedy validation return); NaN points are dropped.
+        window: Episodes the smoothed curve must stay at or above the level.
+        threshold: Fraction of the way from the initial to the final level.
+        smooth: Points in the centred moving average (1 = none).
+        initial_fraction: Share of the points that defines the initial level.
+        final_fraction: Share of the points that defines the final level.
 
     Returns:
-        The 0-based onset episode as a float, or NaN.
+        The onset episode; ``inf`` if the final level does not exceed the
+        initial one (nothing learned) or the level is first held too late to
+        see ``window`` episodes after it (a right-censored onset); NaN if
+        fewer than 4 points are finite.
 
     """
-    r = _check_1d(curve, "curve", 2)
-    window = int(window)
-    if window < 1 or window > r.size:
-        raise ValueError(f"window: must be in [1, {r.size}], got {window}")
-    r = pd.Series(r).interpolate(limit_direction="both").to_numpy()
-    if not np.all(np.isfinite(r)):
+    ep = _check_1d(episodes, "episodes", 1)
+    v = _check_1d(values, "values", 1)
+    if ep.shape != v.shape:
+        raise ValueError(f"episodes and values: lengths differ ({ep.size} vs {v.size})")
+    if not 0 < threshold < 1:
+        raise ValueError(f"threshold: must be in (0, 1), got {threshold}")
+    if window < 0:
+        raise ValueError(f"window: must be >= 0 episodes, got {window}")
+    ok = np.isfinite(v) & np.isfinite(ep)
+    ep, v = ep[ok], v[ok]
+    if v.size < 4:
         return float("nan")
-    s = np.convolve(r, np.ones(window) / window, mode="valid")  # s[j] ends at episode j+window-1
-    initial, final = s[0], s[-1]
+    if np.any(np.diff(ep) <= 0):
+        raise ValueError("episodes: must be strictly increasing")
+    s = _centred_mean(v, smooth)
+    k0 = max(1, math.ceil(initial_fraction * v.size))
+    k1 = max(1, math.ceil(final_fraction * v.size))
+    initial, final = float(np.median(v[:k0])), float(np.median(v[-k1:]))
     if not final > initial:
-        return float("nan")
-    mid = 0.5 * (initial + final)
-    below = np.nonzero(s < mid)[0]
-    j = 0 if below.size == 0 else int(below[-1]) + 1
-    return float(j + window - 1)
+        return float("inf")
+    level = initial + threshold * (final - initial)
+    above = s >= level
+    # bad[i]: number of points below the level among points 0..i-1
+    bad = np.concatenate([[0], np.cumsum(~above)])
+    end = np.searchsorted(ep, ep + window, side="right")  # points in [t, t + window]
+    holds = (bad[end] - bad[np.arange(ep.size)] == 0) & (ep + window <= ep[-1])
+    hit = np.flatnonzero(holds)
+    return float(ep[hit[0]]) if hit.size else float("inf")
 
 
-def learning_onsets(curves: np.ndarray, window: int = 20) -> np.ndarray:
-    """curves: array (n_seeds, n_episodes); :func:`learning_onset` per row, shape (n_seeds,).
+def learning_onsets(episodes: np.ndarray, curves: np.ndarray, **kwargs) -> np.ndarray:
+    """episodes: array (n_points,), curves: array (n_seeds, n_points); onset per seed.
 
-    Args:
-        curves: One learning curve per seed.
-        window: Smoothing window in episodes.
-
-    Returns:
-        Onset episode per seed (NaN where nothing was learned).
-
+    Keyword arguments are those of :func:`learning_onset`.
     """
-    arr = check_scores(curves, "curves", min_cols=2)
-    return np.array([learning_onset(row, window) for row in arr])
+    arr = check_scores(curves, "curves", min_cols=1)
+    return np.array([learning_onset(episodes, row, **kwargs) for row in arr])
+
+
+def detrended_sd(x: np.ndarray, y: np.ndarray) -> float:
+    """x, y: arrays (n,); SD of y around its least-squares line in x (ddof 2), NaN if n < 3.
+
+    The variability of a curve inside a window without the part a trend
+    through the window would add.
+    """
+    x = _check_1d(x, "x", 0)
+    y = _check_1d(y, "y", 0)
+    ok = np.isfinite(x) & np.isfinite(y)
+    x, y = x[ok], y[ok]
+    if x.size < 3 or np.ptp(x) == 0:
+        return float("nan")
+    coef = np.polyfit(x, y, 1)
+    res = y - np.polyval(coef, x)
+    return float(np.sqrt(np.sum(res ** 2) / (x.size - 2)))

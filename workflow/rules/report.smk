@@ -16,9 +16,6 @@ rule stats_claims:
         f"{RESULTS}/logs/report/stats_claims.log",
     benchmark:
         f"{RESULTS}/benchmarks/report/stats_claims.tsv"
-    params:
-        seed=config["report"]["seed"],
-        n_boot=config["report"]["n_boot"],
     threads: 1
     script:
         "../scripts/stats.py"

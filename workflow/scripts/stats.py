@@ -14,8 +14,6 @@ write_claims(
     snakemake.input.claims,
     tables,
     snakemake.output.claims,
-    seed=int(snakemake.params.seed),
-    n_boot=int(snakemake.params.n_boot),
     detail_parquet=snakemake.output.detail,
     metadata=provenance(snakemake.config),
 )
