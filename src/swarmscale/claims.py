@@ -491,6 +491,70 @@ def _variance_note(res: stats.CrossedResult) -> str:
     return f"variance from {share}"
 
 
+# --------------------------------------------------------------------------- pure tests
+# The array-level core of each test: the claims below and tests/test_calibration.py
+# call the same functions.
+
+
+def slope_result(groups: Sequence[np.ndarray], sizes: Sequence[float]) -> stats.CrossedResult:
+    """groups: arrays (n_seeds, n_sizes, n_episodes); OLS slope on N (difference for two groups).
+
+    The shared per-N part comes from the lack of fit of a line (>= 3 sizes).
+    """
+    x = np.asarray(sizes, float)
+    design = stats.linear_design(x)
+    return stats.crossed_contrast(list(groups), stats.slope_contrast(design, 1) / x.std(),
+                                  design if x.size >= 3 else None)
+
+
+def hinge_result(groups: Sequence[np.ndarray], sizes: Sequence[float],
+                 knot: float) -> stats.CrossedResult:
+    """groups: arrays (n_seeds, n_sizes, n_episodes); the hinge coefficient beyond a quadratic.
+
+    The coefficient of ``max(0, N - knot)`` in ``y ~ 1 + N + N^2 + max(0, N - knot)``,
+    with the shared per-N part from that model's lack of fit.
+    """
+    design = stats.linear_design(np.asarray(sizes, float), knot=knot, quadratic=True)
+    return stats.crossed_contrast(list(groups), stats.slope_contrast(design, 3), design)
+
+
+def onset_tost(onsets: np.ndarray, lo_b: float, hi_b: float) -> tuple[float, float, float]:
+    """onsets: array (n_seeds,); (TOST p, p outside the band, seeds inside) for [lo_b, hi_b].
+
+    Two exact sign tests on the median: above ``lo_b`` and below ``hi_b``;
+    the equivalence p is the larger. "Outside" is the smaller of the two
+    opposite sign tests, doubled.
+    """
+    p_above_lo = stats.sign_test(onsets, "greater", lo_b).p_value
+    p_below_hi = stats.sign_test(onsets, "less", hi_b).p_value
+    p_out = min(1.0, 2 * min(stats.sign_test(onsets, "greater", hi_b).p_value,
+                             stats.sign_test(onsets, "less", lo_b).p_value))
+    inside = float(np.sum((onsets >= lo_b) & (onsets <= hi_b)))
+    return max(p_above_lo, p_below_hi), p_out, inside
+
+
+def per_seed_rho(episodes: np.ndarray, curves: np.ndarray) -> np.ndarray:
+    """episodes: array (n,), curves: array (n_seeds, n); Spearman rho of each non-flat curve."""
+    out = []
+    for row in np.asarray(curves, float):
+        ok = np.isfinite(row)
+        if ok.sum() >= 3 and np.ptp(row[ok]) > 0:
+            out.append(scipy.stats.spearmanr(episodes[ok], row[ok]).statistic)
+    return np.array(out, float)
+
+
+def sd_log_ratios(episodes: np.ndarray, curves: np.ndarray, mid: slice,
+                  late: slice) -> np.ndarray:
+    """curves: array (n_seeds, n); per seed log(detrended SD in ``late`` / in ``mid``)."""
+    out = []
+    for row in np.asarray(curves, float):
+        a = stats.detrended_sd(episodes[mid], row[mid])
+        b = stats.detrended_sd(episodes[late], row[late])
+        if np.isfinite(a) and np.isfinite(b) and a > 0 and b > 0:
+            out.append(math.log(b / a))
+    return np.array(out, float)
+
+
 # --------------------------------------------------------------------------- eval tests
 
 
@@ -604,10 +668,7 @@ def _trend_cube(claim, task, tables, ctx, subject: Subject, min_sizes: int) -> C
 def _test_trend_over_n(claim, task, tables, ctx, subject: Subject) -> Outcome:
     direction = _one_sided(claim["direction"])
     cube = _trend_cube(claim, task, tables, ctx, subject, min_sizes=3)
-    sizes = np.array(cube.sizes, float)
-    design = stats.linear_design(sizes)
-    contrast = stats.slope_contrast(design, 1) / sizes.std()
-    res = stats.crossed_contrast([cube.y], contrast, design)
+    res = slope_result([cube.y], cube.sizes)
     p_c, p_o = _directional(res, direction, False)
     lo, hi = res.ci(LEVEL)
     label = claim["metric"] + (" / sqrt(N)" if claim.get("normalise") == "sqrt_n" else "")
@@ -634,8 +695,7 @@ def _test_acceleration(claim, task, tables, ctx, subject: Subject) -> Outcome:
     if (sizes < knot).sum() < 2 or (sizes > knot).sum() < 2:
         raise NotTestedError(f"need >= 2 sizes on each side of the knot {knot:g}, have "
                              f"{cube.sizes}")
-    design = stats.linear_design(sizes, knot=knot, quadratic=True)
-    res = stats.crossed_contrast([cube.y], stats.slope_contrast(design, 3), design)
+    res = hinge_result([cube.y], sizes, knot)
     p_c, p_o = _directional(res, direction, False)
     lo, hi = res.ci(LEVEL)
     pw_design = stats.linear_design(sizes, knot=knot)
@@ -670,10 +730,7 @@ def _test_slope_vs_variants(claim, task, tables, ctx, subject: Subject) -> Outco
         b, o = _align(base, other)
         if min(b.y.shape[0], o.y.shape[0]) < 2:
             continue
-        sizes = np.array(b.sizes, float)
-        design = stats.linear_design(sizes)
-        contrast = stats.slope_contrast(design, 1) / sizes.std()
-        res = stats.crossed_contrast([o.y, b.y], contrast, design)
+        res = slope_result([o.y, b.y], b.sizes)
         p_c, p_o = _directional(res, direction, False)
         lo, hi = res.ci(LEVEL)
         results.append(res)
@@ -719,16 +776,6 @@ def _sign_floor_note(n: int) -> str:
     return f"smallest attainable one-sided p with {n} seeds = {_p(stats.sign_test_floor(n))}"
 
 
-def _onset_summary(onsets: np.ndarray, lo_b: float, hi_b: float) -> tuple[float, float, float]:
-    """(TOST p, p outside the band, number inside) of per-seed onsets against [lo_b, hi_b]."""
-    p_above_lo = stats.sign_test(onsets, "greater", lo_b).p_value
-    p_below_hi = stats.sign_test(onsets, "less", hi_b).p_value
-    p_out = min(1.0, 2 * min(stats.sign_test(onsets, "greater", hi_b).p_value,
-                             stats.sign_test(onsets, "less", lo_b).p_value))
-    inside = float(np.sum((onsets >= lo_b) & (onsets <= hi_b)))
-    return max(p_above_lo, p_below_hi), p_out, inside
-
-
 def _test_learning_onset(claim, task, tables, ctx, subject: Subject) -> Outcome:
     df = _rows(tables, claim, task, subject.variant)
     mat, episodes, seeds = _train_matrix(df, claim["metric"])
@@ -749,7 +796,7 @@ def _test_learning_onset(claim, task, tables, ctx, subject: Subject) -> Outcome:
     onsets = onsets[~np.isnan(onsets)]
     if onsets.size == 0:
         raise NotTestedError("no seed has >= 4 finite points")
-    p_equiv, p_out, inside = _onset_summary(onsets, lo_b, hi_b)
+    p_equiv, p_out, inside = onset_tost(onsets, lo_b, hi_b)
     med, ci_lo, ci_hi, cover = stats.median_ci_exact(onsets, LEVEL)
     rows = []
     for win in claim.get("sensitivity", {}).get("window", [20, 50, 100]):
@@ -758,7 +805,7 @@ def _test_learning_onset(claim, task, tables, ctx, subject: Subject) -> Outcome:
                                       smooth=smooth)
             o = o[~np.isnan(o)]
             hb = min(paper + tol, float(episodes[-1]) - float(win))
-            pe, po, ins = _onset_summary(o, lo_b, hb) if hb >= lo_b else (1.0, 1.0, 0.0)
+            pe, po, ins = onset_tost(o, lo_b, hb) if hb >= lo_b else (1.0, 1.0, 0.0)
             m, a, b, _ = stats.median_ci_exact(o, LEVEL)
             rows.append(dict(n_agents=-1, against=f"window={win:g}, threshold={thr:g}",
                              statistic=ins, df=np.nan, p_value=pe, p_opposite=po,
@@ -788,12 +835,7 @@ def _test_trend_over_episodes(claim, task, tables, ctx, subject: Subject) -> Out
     direction = _one_sided(claim["direction"])
     df = _rows(tables, claim, task, subject.variant)
     mat, episodes, _ = _train_matrix(df, claim["metric"])
-    rhos = []
-    for row in mat:
-        ok = np.isfinite(row)
-        if ok.sum() >= 3 and np.ptp(row[ok]) > 0:
-            rhos.append(scipy.stats.spearmanr(episodes[ok], row[ok]).statistic)
-    rhos = np.array(rhos, float)
+    rhos = per_seed_rho(episodes, mat)
     if rhos.size < 1:
         raise NotTestedError(f"no seed has a non-constant {claim['metric']} curve")
     res = stats.sign_test(rhos, direction)
@@ -826,13 +868,7 @@ def _test_variability_shrinks(claim, task, tables, ctx, subject: Subject) -> Out
     late = slice(int(round(late_lo * n)), int(round(late_hi * n)))
     if min(mid.stop - mid.start, late.stop - late.start) < 4:
         raise NotTestedError(f"{n} points of {claim['metric']} leave < 4 per window")
-    ratios = []
-    for row in mat:
-        a = stats.detrended_sd(episodes[mid], row[mid])
-        b = stats.detrended_sd(episodes[late], row[late])
-        if np.isfinite(a) and np.isfinite(b) and a > 0 and b > 0:
-            ratios.append(math.log(b / a))
-    ratios = np.array(ratios, float)
+    ratios = sd_log_ratios(episodes, mat, mid, late)
     if ratios.size < 1:
         raise NotTestedError("no seed has a finite, non-zero SD in both windows")
     res = stats.sign_test(ratios, direction)

@@ -300,14 +300,16 @@ def crossed_contrast(
     under the crossed random-effects model
     ``y_k[s, n, e] = mu_k(n) + seed_k[s](n) + episode_k[e](n) + shared_k[n] + noise``:
 
-    * seeds: ``max(0, MS_seed - MS_seed x episode) / (S_k E)`` per group;
+    * seeds: ``MS_seed / (S_k E)`` per group (the variance of the seed means;
+      its seed x episode share is also in the episode part, a small,
+      conservative double count that keeps every coefficient positive);
     * episodes: the sample variance over episodes of the signed seed-mean
       contrast, divided by E (effects of a start shared by every seed);
-    * shared per N (only with ``design``, for contrasts over N): the part of
-      the lack of fit of the averaged curve around ``design`` that the seed
-      and episode interactions do not explain, times ``||contrast||^2``.
-      It catches effects shared by every seed and episode at one size,
-      which no spread between seeds or episodes can show.
+    * shared per N (only with ``design``, for contrasts over N): the lack of
+      fit (mean square in the residual space of ``design``) of the averaged
+      curve, times ``||contrast||^2``. It catches effects shared by every
+      seed and episode at one size, which no spread between seeds or
+      episodes can show.
 
     Satterthwaite's formula gives the degrees of freedom of the sum.
 
@@ -354,11 +356,11 @@ def crossed_contrast(
         if n_ep < 2:
             terms.append((wk * wk / s, ms_s, s - 1, "seeds"))
             continue
-        inter = bk - rs[:, None] - bk.mean(axis=0)[None, :] + bk.mean()
-        ms_se = float(np.sum(inter ** 2)) / ((s - 1) * (n_ep - 1))
-        if ms_s > ms_se:
-            k = wk * wk / (s * n_ep)
-            terms += [(k, ms_s, s - 1, "seeds"), (-k, ms_se, (s - 1) * (n_ep - 1), "seeds")]
+        # MS_seed / (S E) also holds the seed x episode part that the episode term
+        # counts again; subtracting it (the unbiased form) put a negative term into
+        # Satterthwaite's df and ran 8% false positives at 3 seeds. Counting it twice
+        # costs ~1% of the variance when E = 32 and seeds differ at all.
+        terms.append((wk * wk / (s * n_ep), ms_s, s - 1, "seeds"))
     if n_ep >= 2:
         delta = sum(wk * bk.mean(axis=0) for wk, bk in zip(w, b, strict=True))
         terms.append((1.0 / n_ep, float(np.var(delta, ddof=1)), n_ep - 1, "episodes"))
@@ -378,39 +380,25 @@ def crossed_contrast(
 
 def _shared_n_terms(ys: list[np.ndarray], w: np.ndarray, design: np.ndarray,
                     c2: float) -> list[tuple[float, float, float, str]]:
-    """Method-of-moments terms of the shared per-N variance (see :func:`crossed_contrast`)."""
+    """The shared per-N term of :func:`crossed_contrast`: lack of fit of the averaged curve.
+
+    The mean square of the signed seed- and episode-averaged curve around
+    ``design`` (its residual space) estimates the variance of a component
+    shared at each N plus the seed x N and episode x N noise that survives
+    the averaging. The method-of-moments form would subtract that noise; it
+    put negative terms into Satterthwaite's df and ran 6.5% false positives on
+    a convex null, while the plain mean square (a conservative double count of
+    a small noise share) stayed at 4% with the same power on planted kinks.
+    """
     n_sizes = ys[0].shape[1]
-    n_ep = ys[0].shape[2]
     if design.shape[0] != n_sizes:
         raise ValueError(f"design: expected {n_sizes} rows, got {design.shape[0]}")
     q = n_sizes - np.linalg.matrix_rank(design)
     if q < 1:
         raise ValueError(f"design: no residual degrees of freedom with {n_sizes} sizes")
     proj = np.eye(n_sizes) - design @ np.linalg.pinv(design)
-    r = [np.einsum("ij,sje->sie", proj, y) for y in ys]
-    d = sum(wk * rk.mean(axis=(0, 2)) for wk, rk in zip(w, r, strict=True))  # (J,)
-    terms = [(c2, float(np.sum(d ** 2)) / q, q, "shared_n")]
-    m_ne = sum(wk * rk.mean(axis=0) for wk, rk in zip(w, r, strict=True))  # (J, E)
-    if n_ep >= 2:
-        ms_ne = float(np.sum((m_ne - d[:, None]) ** 2)) / ((n_ep - 1) * q)
-        terms.append((-c2 / n_ep, ms_ne, (n_ep - 1) * q, "shared_n"))
-    for wk, rk in zip(w, r, strict=True):
-        s = rk.shape[0]
-        if s < 2:
-            continue
-        r_sn = rk.mean(axis=2)
-        r_n = rk.mean(axis=(0, 2))
-        ms_ns = n_ep * float(np.sum((r_sn - r_n[None, :]) ** 2)) / ((s - 1) * q)
-        terms.append((-c2 * wk * wk / (s * n_ep), ms_ns, (s - 1) * q, "shared_n"))
-        if n_ep >= 2:
-            r_ne = rk.mean(axis=0)
-            res = rk - r_sn[:, :, None] - r_ne[None] + r_n[None, :, None]
-            ms_nse = float(np.sum(res ** 2)) / ((s - 1) * (n_ep - 1) * q)
-            terms.append((c2 * wk * wk / (s * n_ep), ms_nse, (s - 1) * (n_ep - 1) * q,
-                          "shared_n"))
-    if sum(k * ms for k, ms, _, _ in terms) <= 0:
-        return []  # estimated negative: no evidence of a shared per-N part
-    return terms
+    d = sum(wk * (proj @ y.mean(axis=(0, 2))) for wk, y in zip(w, ys, strict=True))  # (J,)
+    return [(c2, float(np.sum(d ** 2)) / q, q, "shared_n")]
 
 
 def crossed_mean(y: np.ndarray) -> CrossedResult:
