@@ -15,10 +15,15 @@ pytestmark = pytest.mark.filterwarnings("ignore::PendingDeprecationWarning")
 
 
 @pytest.fixture(scope="module")
-def claims_df():
-    s, _ = claims.evaluate_claims(ROOT / "config" / "claims.yaml",
-                                  {"eval": eval_table(episodes=6)}, seed=0, n_boot=30)
-    return s
+def claims_and_detail():
+    return claims.evaluate_claims(ROOT / "config" / "claims.yaml",
+                                  {"eval": eval_table(episodes=6),
+                                   "train": train_table(seeds=tuple(range(8)))})
+
+
+@pytest.fixture(scope="module")
+def claims_df(claims_and_detail):
+    return claims_and_detail[0]
 
 
 def _files(tmp_path, n=3):
@@ -77,18 +82,26 @@ def test_archive_is_deterministic(tmp_path, monkeypatch):
         report.build_archive("results/MANIFEST.tsv", "a3.tar.gz", meta)
 
 
-def test_claims_table_rst_renders(claims_df, tmp_path):
+def test_claims_table_rst_renders_one_folded_line_per_row(claims_and_detail, tmp_path):
     from docutils.core import publish_parts
 
-    rst = report.claims_table(claims_df, "rst")
+    claims_df, detail = claims_and_detail
+    rst = report.claims_table(claims_df, "rst", detail=detail)
     html = publish_parts(rst, writer_name="html", settings_overrides={"report_level": 2,
                                                                       "halt_level": 2})["body"]
-    assert "b_distance_increases_with_n" in html
-    assert "<table" in html
+    assert "<table" in html and html.count("<details>") == len(claims_df)
+    assert html.count("<tr>") == len(claims_df) + 1 + 10  # header, rows, e1 sensitivity grid
+    for word in ("explained by geometry", "reproduced", "negative control", "difference",
+                 "seeds, n = 4", "episodes, n = 6"):
+        assert word in html, word
+    assert report.VERDICT_COLOURS["explained by geometry"] in html
+    assert "Sensitivity of the onset" in html and "window=50, threshold=0.5" in html
+    n_claim_rows = int((claims_df["role"] == "claim").sum())
+    assert html.startswith("<p>Claims (") and f"({n_claim_rows} claim rows" in html
     md = report.claims_table(claims_df, "md")
     assert md.count("\n|") == len(claims_df) + 2  # header, rule, one line per row
     out = report.write_claims_table(claims_df, tmp_path / "claims.md")
-    assert out.read_text().startswith("Claims:")
+    assert out.read_text().startswith("Claims (")
     with pytest.raises(ValueError, match="fmt"):
         report.claims_table(claims_df, "html")
 
@@ -103,6 +116,7 @@ def test_captions_state_counts_and_verdicts(claims_df, tmp_path):
     fig5 = (tmp_path / "fig5_scaling.rst").read_text()
     assert "4 seeds" in fig5 and "6 episodes per (seed, N)" in fig5
     assert "b_distance_increases_with_n" in fig5 and "reproduced" in fig5
+    assert "negative control" not in fig5  # captions list the claim rows only
     assert "30 episodes" in (tmp_path / "fig4_training.rst").read_text()
     for p in paths:
         publish_parts(p.read_text(), writer_name="html",

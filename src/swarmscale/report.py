@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import csv
 import gzip
+import html
 import io
 import json
 import logging
@@ -104,6 +105,14 @@ def _atomic_write_text(path: str | Path, text: str) -> Path:
 
 # --------------------------------------------------------------------------- claims table
 
+VERDICT_COLOURS = {
+    "reproduced": "#1a7f37", "not reproduced": "#cf222e", "explained by geometry": "#bc4c00",
+    "inconclusive": "#6e7781", "underpowered by design": "#8250df", "not tested": "#afb8c1",
+}
+"""Background colour of each verdict in the report's claims table."""
+VERDICT_ORDER = ("reproduced", "not reproduced", "explained by geometry", "inconclusive",
+                 "underpowered by design", "not tested")
+
 
 def _effect_cell(row: Mapping[str, Any]) -> str:
     if not np.isfinite(float(row.get("effect", np.nan))):
@@ -114,13 +123,93 @@ def _effect_cell(row: Mapping[str, Any]) -> str:
     return f"{row.get('effect_name', '')}: {_fmt(row['effect'])}{ci}"
 
 
-def claims_table(claims: pd.DataFrame, fmt: str = "rst", with_detail: bool = True) -> str:
-    """claims: the ``claims.parquet`` table; returns it as an RST list-table or Markdown.
+def _units_cell(row: Mapping[str, Any]) -> str:
+    unit = row.get("unit")
+    if not isinstance(unit, str) or not unit:
+        return ""
+    ref = row.get("n_units_reference")
+    n = f"{row['n_units']}" + (f" vs {ref}" if ref is not None and not pd.isna(ref) else "")
+    return f"{unit}, n = {n}"
+
+
+def _claim_label(row: Mapping[str, Any]) -> str:
+    role = row.get("role", "claim")
+    return f"{row['claim_id']} ({row['task']})" + ("" if role == "claim" else f", {role}")
+
+
+def _verdict_text(row: Mapping[str, Any]) -> str:
+    v = row.get("verdict")
+    if isinstance(v, str) and v:
+        return v
+    return str(row.get("outcome", ""))
+
+
+def _summary_line(claims: pd.DataFrame) -> str:
+    rows = claims[claims["role"] == "claim"] if "role" in claims else claims
+    counts = rows["verdict"].value_counts()
+    parts = [f"{counts[v]} {v}" for v in VERDICT_ORDER if v in counts]
+    return f"Claims ({len(rows)} claim rows, one per claim and task): {', '.join(parts)}."
+
+
+def _sensitivity_html(detail: pd.DataFrame | None, row: Mapping[str, Any]) -> str:
+    if detail is None or row.get("test") != "learning_onset" or len(detail) == 0:
+        return ""
+    sub = detail[(detail["claim_id"] == row["claim_id"]) & (detail["task"] == row["task"])]
+    if sub.empty:
+        return ""
+    lines = ["<table><tr><th>window, threshold</th><th>median onset [CI]</th>"
+             "<th>seeds in band</th><th>TOST p</th></tr>"]
+    for r in sub.to_dict("records"):
+        lines.append(f"<tr><td>{html.escape(str(r['against']))}</td><td>{_fmt(r['effect'], 4)} "
+                     f"[{_fmt(r['effect_ci_low'], 4)}, {_fmt(r['effect_ci_high'], 4)}]</td>"
+                     f"<td>{_fmt(r['statistic'])} of {r['n_units']}</td>"
+                     f"<td>{_fmt(r['p_value'], 2)}</td></tr>")
+    lines.append("</table>")
+    return "<p>Sensitivity of the onset to its window and threshold:</p>" + "".join(lines)
+
+
+def _claims_html(claims: pd.DataFrame, detail: pd.DataFrame | None) -> str:
+    head = ["Claim", "Test", "Unit (n)", "Effect [95% CI]", "Family", "p (Holm)", "Verdict",
+            "Detail"]
+    out = ['<table class="claims" style="border-collapse:collapse;font-size:90%">',
+           "<tr>" + "".join(f'<th style="text-align:left;border-bottom:1px solid #999">{h}</th>'
+                            for h in head) + "</tr>"]
+    for r in claims.to_dict("records"):
+        verdict = _verdict_text(r)
+        colour = VERDICT_COLOURS.get(verdict)
+        badge = (f'<span style="background:{colour};color:white;padding:1px 6px;'
+                 f'border-radius:3px;white-space:nowrap">{html.escape(verdict)}</span>'
+                 if colour else f"<i>{html.escape(verdict)}</i>")
+        summary = html.escape(str(r.get("claim", ""))[:90]) + "..."
+        body = html.escape(" ".join(str(r.get("detail", "")).split()))
+        cells = [html.escape(_claim_label(r)), html.escape(str(r["test"])),
+                 html.escape(_units_cell(r)), html.escape(_effect_cell(r)),
+                 html.escape(str(r.get("family", ""))), _fmt(r.get("p_adjusted"), 2), badge,
+                 f"<details><summary>{summary}</summary><p><b>Claim:</b> "
+                 f"{html.escape(str(r.get('claim', '')))}</p><p>{body}</p>"
+                 f"{_sensitivity_html(detail, r)}</details>"]
+        style = ' style="border-top:1px solid #ddd;vertical-align:top"'
+        out.append("<tr>" + "".join(f"<td{style}>{c}</td>" for c in cells) + "</tr>")
+    out.append("</table>")
+    return "\n".join(out)
+
+
+def claims_table(claims: pd.DataFrame, fmt: str = "rst", with_detail: bool = True,
+                 detail: pd.DataFrame | None = None) -> str:
+    """claims: the ``claims.parquet`` table; returns it as an RST table or Markdown.
+
+    The RST form is one raw-HTML table (docutils passes it through to
+    ``snakemake --report``): per row the claim, test, unit and n, effect with
+    CI, family, Holm-adjusted p and the coloured verdict (auxiliary rows show
+    their outcome), with the detail folded in a ``<details>`` element, and
+    for the learning-onset claims the sensitivity grid from ``detail``.
 
     Args:
-        claims: One row per (claim, task) as written by :mod:`swarmscale.claims`.
+        claims: One row per (claim, task, role) as written by :mod:`swarmscale.claims`.
         fmt: ``"rst"`` or ``"md"``.
-        with_detail: Add the plain-English detail sentence of each row.
+        with_detail: Add the detail sentence of each row (Markdown only; the
+            RST table always folds it).
+        detail: ``claims_detail.parquet`` for the sensitivity grids (optional).
 
     Returns:
         The table text.
@@ -129,53 +218,46 @@ def claims_table(claims: pd.DataFrame, fmt: str = "rst", with_detail: bool = Tru
         ValueError: For an unknown format.
 
     """
-    header = ["Claim", "Task", "Test", "Effect [95% CI]", "p (Holm)", "Verdict"]
+    if fmt not in ("rst", "md"):
+        raise ValueError(f"fmt: expected 'rst' or 'md', got {fmt!r}")
+    summary = _summary_line(claims)
+    if fmt == "rst":
+        body = _claims_html(claims, detail)
+        return (f"{summary}\n\n.. raw:: html\n\n"
+                + "\n".join(f"   {line}" for line in body.splitlines()) + "\n")
+    header = ["Claim", "Test", "Unit (n)", "Effect [95% CI]", "Family", "p (Holm)", "Verdict"]
     if with_detail:
         header.append("Detail")
-    rows = []
+
+    def esc(s: str) -> str:
+        return s.replace("|", "\\|").replace("\n", " ")
+
+    lines = [summary, "", "| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
     for r in claims.to_dict("records"):
-        cells = [str(r["claim_id"]), str(r["task"]), str(r["test"]), _effect_cell(r),
-                 _fmt(r.get("p_adjusted"), 2), str(r["verdict"])]
+        cells = [_claim_label(r), str(r["test"]), _units_cell(r), _effect_cell(r),
+                 str(r.get("family", "")), _fmt(r.get("p_adjusted"), 2), _verdict_text(r)]
         if with_detail:
-            cells.append(str(r.get("detail", "")))
-        rows.append(cells)
-    counts = claims["verdict"].value_counts()
-    summary = ", ".join(f"{counts[v]} {v}" for v in
-                        ("reproduced", "not reproduced", "inconclusive", "not tested")
-                        if v in counts)
-    if fmt == "md":
-        def esc(s: str) -> str:
-            return s.replace("|", "\\|").replace("\n", " ")
-        lines = [f"Claims: {summary}.", "", "| " + " | ".join(header) + " |",
-                 "|" + "---|" * len(header)]
-        lines += ["| " + " | ".join(esc(c) for c in cells) + " |" for cells in rows]
-        return "\n".join(lines) + "\n"
-    if fmt != "rst":
-        raise ValueError(f"fmt: expected 'rst' or 'md', got {fmt!r}")
-    widths = "15 10 10 20 7 8" + (" 30" if with_detail else "")
-    lines = [f"Claims: {summary}.", "", ".. list-table:: Claims of the paper and their verdicts",
-             "   :header-rows: 1", f"   :widths: {widths}", ""]
-    for cells in [header, *rows]:
-        for i, c in enumerate(cells):
-            text = " ".join(c.split()) or "\\-"
-            lines.append(f"   {'* -' if i == 0 else '  -'} {text}")
+            cells.append(" ".join(str(r.get("detail", "")).split()))
+        lines.append("| " + " | ".join(esc(c) for c in cells) + " |")
     return "\n".join(lines) + "\n"
 
 
-def write_claims_table(claims: pd.DataFrame, out_path: str | Path, fmt: str | None = None) -> Path:
+def write_claims_table(claims: pd.DataFrame, out_path: str | Path, fmt: str | None = None,
+                       detail: pd.DataFrame | None = None) -> Path:
     """Write :func:`claims_table` to ``out_path`` (format from the suffix unless given).
 
     Args:
         claims: The claims table.
         out_path: ``.rst`` or ``.md`` file.
         fmt: Override the format.
+        detail: ``claims_detail.parquet`` (sensitivity grids), optional.
 
     Returns:
         The written path.
 
     """
     fmt = fmt or ("md" if str(out_path).endswith(".md") else "rst")
-    return _atomic_write_text(out_path, claims_table(claims, fmt))
+    return _atomic_write_text(out_path, claims_table(claims, fmt, detail=detail))
 
 
 # --------------------------------------------------------------------------- captions
@@ -205,11 +287,18 @@ def _verdict_lines(claims: pd.DataFrame | None, ids: Iterable[str]) -> list[str]
         return []
     if claims is None or len(claims) == 0:
         return ["Claims: not evaluated."]
-    lines = ["Claims this figure supports (``results/stats/claims.parquet``):", ""]
+    lines = ["Claims this figure supports (``results/stats/claims.parquet``; the crowding "
+             "controls and the detail are in the claims table):", ""]
     sub = claims[claims["claim_id"].isin(ids)]
+    if "role" in sub:
+        sub = sub[sub["role"] == "claim"]
     for r in sub.to_dict("records"):
-        lines.append(f"- **{r['claim_id']}** ({r['task']}): *{r['verdict']}*. "
-                     f"{' '.join(str(r['detail']).split())}")
+        effect = _effect_cell(r)
+        lines.append(f"- **{r['claim_id']}** ({r['task']}): *{r['verdict']}*"
+                     + (f"; {effect}" if effect else "")
+                     + (f", p (Holm in family {r['family']}) = {_fmt(r['p_adjusted'], 2)}"
+                        if "family" in r and np.isfinite(float(r.get("p_adjusted", np.nan)))
+                        else "") + ".")
     if sub.empty:
         lines.append("- none of " + ", ".join(ids) + " is in the claims table")
     return lines

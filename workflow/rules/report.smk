@@ -114,6 +114,7 @@ rule figure_fig_zero_shot:
 rule report_text:
     input:
         claims=CLAIMS,
+        claims_detail=CLAIMS_DETAIL,
         **TABLES,
     output:
         **REPORT_TEXT,

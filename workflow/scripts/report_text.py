@@ -12,7 +12,8 @@ names = ("train", "eval", "positions", "bench")
 paths = {name: snakemake.input[name] for name in names}
 tables = {name: pd.read_parquet(path) for name, path in paths.items()}
 claims = pd.read_parquet(snakemake.input.claims)
-write_claims_table(claims, snakemake.output.claims_rst, "rst")
-write_claims_table(claims, snakemake.output.claims_md, "md")
+detail = pd.read_parquet(snakemake.input.claims_detail)
+write_claims_table(claims, snakemake.output.claims_rst, "rst", detail)
+write_claims_table(claims, snakemake.output.claims_md, "md", detail)
 write_captions(tables, claims, Path(snakemake.output.captions[0]).parent, snakemake.params.figures)
 write_provenance(snakemake.config, snakemake.output.provenance, paths)
