@@ -92,3 +92,17 @@ def test_deterministic_with_seeded_generator():
     a = compare_to_reference(df, "g", ["k8"], np.random.default_rng(7), n_boot=300)
     b = compare_to_reference(df, "g", ["k8"], np.random.default_rng(7), n_boot=300)
     pd.testing.assert_frame_equal(a, b)
+
+
+def test_metrics_doc_lists_the_ablation_columns_in_order():
+    from pathlib import Path
+
+    text = (Path(__file__).resolve().parents[1] / "docs" / "METRICS.md").read_text()
+
+    def cols(heading):
+        section = text.split(f"## {heading}", 1)[1].split("\n## ", 1)[0]
+        return [ln.split("|")[1].strip().strip("`") for ln in section.splitlines()
+                if ln.startswith("| `")]
+
+    assert cols("Ablations: `ablation/group={group}/comparisons.parquet`") == COMPARISON_COLUMNS
+    assert cols("Ablations: `ablation/group={group}/degradation.parquet`") == DEGRADATION_COLUMNS

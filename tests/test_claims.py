@@ -243,3 +243,16 @@ def test_variability_shrinks_on_planted_data():
     s, _ = claims.evaluate_claims(_only("e5_obstacle_variability_shrinks"), {"train": tr})
     assert s.loc[0, "verdict"] == "reproduced"
     assert s.loc[0, "effect"] < 0.5
+
+
+def _doc_columns(heading: str) -> list[str]:
+    """Column names of the table under ``heading`` in docs/METRICS.md, in order."""
+    text = (Path(__file__).resolve().parents[1] / "docs" / "METRICS.md").read_text()
+    section = text.split(f"## {heading}", 1)[1].split("\n## ", 1)[0]
+    return [line.split("|")[1].strip().strip("`") for line in section.splitlines()
+            if line.startswith("| `")]
+
+
+def test_metrics_doc_lists_the_claims_columns_in_order():
+    assert _doc_columns("`claims.parquet`") == claims.SUMMARY_COLUMNS
+    assert _doc_columns("`claims_detail.parquet`") == claims.DETAIL_COLUMNS
