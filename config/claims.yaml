@@ -75,6 +75,7 @@ claims:
 
   # ---------------------------------------------------------------- (b) monotone degradation
   - id: b_distance_increases_with_n
+    family: b_degradation
     text: >-
       "For the Go to Position task, terminal distance increases monotonically with
       swarm size across the evaluated configurations (15, 20, 25, and 29 agents)";
@@ -131,6 +132,7 @@ claims:
 
   # ---------------------------------------------------------------- (d) acceleration beyond 2 x N_train
   - id: d_degradation_accelerates
+    family: d_acceleration
     text: >-
       Insight 6: "The rate of efficiency loss accelerates once the swarm exceeds
       roughly twice the training population"; "with a sharper increase once exceeding
@@ -158,6 +160,7 @@ claims:
   # tolerance] by two exact sign tests; the band's upper edge is clipped to the latest
   # onset the training length can show (last validation episode - window).
   - id: e1_learning_onset_go_to_position
+    family: e1_onset
     text: >-
       "For the Go to Position task, learning becomes evident after approximately 100
       episodes"
@@ -175,6 +178,7 @@ claims:
     direction: equivalent
 
   - id: e2_learning_onset_obstacle
+    family: e2_onset
     text: >-
       "whereas the Obstacle Avoidance task requires around 800 episodes to achieve
       comparable performance"
@@ -192,7 +196,7 @@ claims:
     direction: equivalent
 
   - id: e3_return_increases
-    family: e_training_trends
+    family: e34_trends
     text: >-
       "In both tasks, a clear downward trend in the average loss and a corresponding
       upward trend in the cumulative reward are observed, which indicates effective
@@ -205,7 +209,7 @@ claims:
     direction: greater
 
   - id: e4_loss_decreases
-    family: e_training_trends
+    family: e34_trends
     text: >-
       "In both tasks, a clear downward trend in the average loss ... [is] observed"
       (loss part)
@@ -217,6 +221,7 @@ claims:
     direction: less
 
   - id: e5_obstacle_variability_shrinks
+    family: e5_variability
     text: >-
       "the reward for the Obstacle Avoidance task exhibits greater variability,
       particularly during the mid-training phase ... Nonetheless, the eventual
@@ -234,6 +239,7 @@ claims:
 
   # ---------------------------------------------------------------- (f) wider berth
   - id: f_wider_berth_to_obstacle
+    family: f_berth
     text: >-
       "as the swarm size increases, the spatial distribution shifts to give
       progressively wider berth to the obstacle area, suggesting a stronger emphasis

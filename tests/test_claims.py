@@ -172,7 +172,7 @@ def test_families_holm_within_claim(planted):
     s = summary.reset_index()
     tested = s.dropna(subset=["p_value"])
     assert (tested["p_adjusted"] >= tested["p_value"] - 1e-15).all()
-    b = tested[tested["family"] == "b_distance_increases_with_n"]
+    b = tested[tested["family"] == "b_degradation"]
     assert (b["family_size"] == len(b)).all() and len(b) == 6  # 2 tasks x 3 roles
     explo = tested[tested["family"] == "exploratory"]
     assert set(explo["claim_id"]) == {"h1_dgql_vs_greedy"}  # mlp and k8 are absent here

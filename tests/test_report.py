@@ -89,8 +89,8 @@ def test_claims_table_rst_renders_one_folded_line_per_row(claims_and_detail, tmp
     rst = report.claims_table(claims_df, "rst", detail=detail)
     html = publish_parts(rst, writer_name="html", settings_overrides={"report_level": 2,
                                                                       "halt_level": 2})["body"]
-    assert "<table" in html and html.count("<details>") == len(claims_df)
-    assert html.count("<tr>") == len(claims_df) + 1 + 10  # header, rows, e1 sensitivity grid
+    assert html.count("<details ") == len(claims_df)  # one folded line per row
+    assert html.count("<tr>") == 10  # the e1 sensitivity grid: header and 3 x 3 cells
     for word in ("explained by geometry", "reproduced", "negative control", "difference",
                  "seeds, n = 4", "episodes, n = 6"):
         assert word in html, word

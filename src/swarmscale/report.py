@@ -168,29 +168,64 @@ def _sensitivity_html(detail: pd.DataFrame | None, row: Mapping[str, Any]) -> st
     return "<p>Sensitivity of the onset to its window and threshold:</p>" + "".join(lines)
 
 
+_GRID = ("display:grid;grid-template-columns:21em 8.5em 7em 13em 8em 6em 14em;"
+         "column-gap:0.6em;align-items:baseline")
+_CELL = "white-space:nowrap;overflow:hidden;text-overflow:ellipsis"
+
+
+def _short_effect(row: Mapping[str, Any]) -> str:
+    if not np.isfinite(float(row.get("effect", np.nan))):
+        return ""
+    ci = ""
+    if np.isfinite(float(row.get("effect_ci_low", np.nan))):
+        ci = f" [{_fmt(row['effect_ci_low'])}, {_fmt(row['effect_ci_high'])}]"
+    return f"{_fmt(row['effect'])}{ci}"
+
+
+def _p_cell(row: Mapping[str, Any]) -> str:
+    """The family-adjusted p that decided the row: the opposite direction's when it did."""
+    opposite = (row.get("verdict") == "not reproduced"
+                or row.get("outcome") == "effect in the opposite direction")
+    if opposite:
+        return f"{_fmt(row.get('p_opposite_adjusted'), 2)} (opp.)"
+    return _fmt(row.get("p_adjusted"), 2)
+
+
 def _claims_html(claims: pd.DataFrame, detail: pd.DataFrame | None) -> str:
-    head = ["Claim", "Test", "Unit (n)", "Effect [95% CI]", "Family", "p (Holm)", "Verdict",
-            "Detail"]
-    out = ['<table class="claims" style="border-collapse:collapse;font-size:90%">',
-           "<tr>" + "".join(f'<th style="text-align:left;border-bottom:1px solid #999">{h}</th>'
-                            for h in head) + "</tr>"]
+    """One line per row (a ``<summary>`` laid out as a grid), the detail folded below it."""
+    head = ["Claim (task, role)", "Test", "Unit (n)", "Effect [95% CI]", "Family",
+            "p (Holm)", "Verdict"]
+    out = ['<div class="claims" style="font-size:85%;overflow-x:auto">',
+           f'<div style="{_GRID};font-weight:bold;border-bottom:1px solid #999;'
+           f'padding-left:1.2em">' + "".join(f'<span style="{_CELL}">{h}</span>' for h in head)
+           + "</div>"]
     for r in claims.to_dict("records"):
         verdict = _verdict_text(r)
         colour = VERDICT_COLOURS.get(verdict)
-        badge = (f'<span style="background:{colour};color:white;padding:1px 6px;'
-                 f'border-radius:3px;white-space:nowrap">{html.escape(verdict)}</span>'
-                 if colour else f"<i>{html.escape(verdict)}</i>")
-        summary = html.escape(str(r.get("claim", ""))[:90]) + "..."
+        badge = (f'<span style="background:{colour};color:white;padding:0 5px;'
+                 f'border-radius:3px">{html.escape(verdict)}</span>'
+                 if colour else f'<i style="color:#57606a">{html.escape(verdict)}</i>')
+        aux = r.get("role", "claim") != "claim"
+        label = (f"&#8627; {html.escape(str(r['role']))} ({html.escape(str(r['variant']))})"
+                 if aux else f"<b>{html.escape(str(r['claim_id']))}</b> "
+                 f"({html.escape(str(r['task']))})")
+        cells = [(label, _claim_label(r)), (html.escape(str(r["test"])), str(r["test"])),
+                 (html.escape(_units_cell(r)), _units_cell(r)),
+                 (html.escape(_short_effect(r)), _effect_cell(r)),
+                 (html.escape(str(r.get("family", ""))), str(r.get("family", ""))),
+                 (_p_cell(r), "Holm-adjusted within the family"), (badge, verdict)]
+        line = "".join(f'<span style="{_CELL}" title="{html.escape(t, quote=True)}">{c}</span>'
+                       for c, t in cells)
         body = html.escape(" ".join(str(r.get("detail", "")).split()))
-        cells = [html.escape(_claim_label(r)), html.escape(str(r["test"])),
-                 html.escape(_units_cell(r)), html.escape(_effect_cell(r)),
-                 html.escape(str(r.get("family", ""))), _fmt(r.get("p_adjusted"), 2), badge,
-                 f"<details><summary>{summary}</summary><p><b>Claim:</b> "
-                 f"{html.escape(str(r.get('claim', '')))}</p><p>{body}</p>"
-                 f"{_sensitivity_html(detail, r)}</details>"]
-        style = ' style="border-top:1px solid #ddd;vertical-align:top"'
-        out.append("<tr>" + "".join(f"<td{style}>{c}</td>" for c in cells) + "</tr>")
-    out.append("</table>")
+        colour_line = "color:#57606a;" if aux else ""
+        out.append(
+            f'<details style="border-top:1px solid #eee"><summary style="cursor:pointer;'
+            f'{colour_line}padding:2px 0"><div style="{_GRID};display:inline-grid">{line}'
+            f'</div></summary><div style="margin:0.3em 0 0.6em 1.2em;max-width:70em">'
+            f"<p><b>Claim:</b> {html.escape(str(r.get('claim', '')))}</p>"
+            f"<p><b>Effect:</b> {html.escape(_effect_cell(r))}</p><p>{body}</p>"
+            f"{_sensitivity_html(detail, r)}</div></details>")
+    out.append("</div>")
     return "\n".join(out)
 
 
@@ -198,11 +233,12 @@ def claims_table(claims: pd.DataFrame, fmt: str = "rst", with_detail: bool = Tru
                  detail: pd.DataFrame | None = None) -> str:
     """claims: the ``claims.parquet`` table; returns it as an RST table or Markdown.
 
-    The RST form is one raw-HTML table (docutils passes it through to
-    ``snakemake --report``): per row the claim, test, unit and n, effect with
-    CI, family, Holm-adjusted p and the coloured verdict (auxiliary rows show
-    their outcome), with the detail folded in a ``<details>`` element, and
-    for the learning-onset claims the sensitivity grid from ``detail``.
+    The RST form is raw HTML (docutils passes it through to ``snakemake
+    --report``): one line per row, a ``<details>`` element whose summary shows
+    the claim, test, unit and n, effect with CI, family, Holm-adjusted p and
+    the coloured verdict (auxiliary rows show their outcome), and whose body
+    holds the claim's words, the detail and, for the learning-onset claims,
+    the sensitivity grid from ``detail``.
 
     Args:
         claims: One row per (claim, task, role) as written by :mod:`swarmscale.claims`.
