@@ -117,9 +117,24 @@ def test_mcap_files_validate(smoke_run):
 
 
 def test_claims_and_report(smoke_run):
+    from swarmscale.claims import OUTCOMES, SUMMARY_COLUMNS, VERDICTS
+
     claims = pd.read_parquet(smoke_run / "results/stats/claims.parquet")
-    assert len(claims) >= 8
-    assert set(claims["verdict"]) <= {"reproduced", "not reproduced", "inconclusive", "not tested"}
+    assert list(claims.columns) == SUMMARY_COLUMNS
+    rows = claims[claims["role"] == "claim"]
+    assert len(rows) >= 8 and set(rows["verdict"]) <= set(VERDICTS)
+    assert set(claims["outcome"]) <= set(OUTCOMES)
+    # every claim about change with N carries the greedy control and the paired difference
+    controls = claims[claims["role"] == "negative control"]
+    assert set(controls["variant"]) == {"greedy"}
+    assert len(controls) == len(claims[claims["role"] == "difference"]) > 0
+    # no row compares learned policies with episodes as the unit
+    assert set(claims.loc[claims["unit"] == "episodes", "variant"]) <= {"greedy"}
+    # two seeds: the exact tests say so instead of "inconclusive"
+    e3 = rows[rows["claim_id"] == "e3_return_increases"]
+    assert set(e3["verdict"]) == {"underpowered by design"}
+    assert (e3["min_attainable_p"] == 0.25).all()
+    assert not rows["detail"].str.contains("test failed on this data").any()
     figures = smoke_run / "results/figures"
     for stem in ("fig1_cost", "fig4_training", "fig5_scaling", "fig6_kde", "fig7_trajectories",
                  "fig_zero_shot", "ablation_smoke_k"):
@@ -127,6 +142,7 @@ def test_claims_and_report(smoke_run):
             assert (figures / f"{stem}.{ext}").stat().st_size > 1000, stem
     html = (smoke_run / "results/report.html").read_text(errors="replace")
     assert "fig_zero_shot" in html
+    assert "underpowered by design" in html  # the claims table made it into the report
     assert (smoke_run / "results/stats/ablation/group=smoke_k/summary.html").exists()
 
 

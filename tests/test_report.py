@@ -82,28 +82,37 @@ def test_archive_is_deterministic(tmp_path, monkeypatch):
         report.build_archive("results/MANIFEST.tsv", "a3.tar.gz", meta)
 
 
-def test_claims_table_rst_renders_one_folded_line_per_row(claims_and_detail, tmp_path):
+def test_claims_page_has_one_folded_line_per_row(claims_and_detail, tmp_path):
+    claims_df, detail = claims_and_detail
+    page = report.claims_table(claims_df, "html", detail=detail)
+    assert page.startswith("<!DOCTYPE html>") and page.count("<details ") == len(claims_df)
+    assert page.count("<tr>") == 10  # the e1 sensitivity grid: header and 3 x 3 cells
+    for word in ("explained by geometry", "reproduced", "negative control", "difference",
+                 "seeds, n = 4", "episodes, n = 6", "b_degradation", "exploratory"):
+        assert word in page, word
+    assert report.VERDICT_COLOURS["explained by geometry"] in page
+    assert "Sensitivity of the onset" in page and "window=50, threshold=0.5" in page
+    out = report.write_claims_table(claims_df, tmp_path / "claims.html", detail=detail)
+    assert out.read_text() == page
+
+
+def test_claims_front_page_rst_renders(claims_and_detail, tmp_path):
     from docutils.core import publish_parts
 
     claims_df, detail = claims_and_detail
     rst = report.claims_table(claims_df, "rst", detail=detail)
     html = publish_parts(rst, writer_name="html", settings_overrides={"report_level": 2,
                                                                       "halt_level": 2})["body"]
-    assert html.count("<details ") == len(claims_df)  # one folded line per row
-    assert html.count("<tr>") == 10  # the e1 sensitivity grid: header and 3 x 3 cells
-    for word in ("explained by geometry", "reproduced", "negative control", "difference",
-                 "seeds, n = 4", "episodes, n = 6"):
-        assert word in html, word
-    assert report.VERDICT_COLOURS["explained by geometry"] in html
-    assert "Sensitivity of the onset" in html and "window=50, threshold=0.5" in html
     n_claim_rows = int((claims_df["role"] == "claim").sum())
+    assert html.count("<details ") == n_claim_rows  # the claim rows, one short line each
     assert html.startswith("<p>Claims (") and f"({n_claim_rows} claim rows" in html
+    assert "results/report/claims.html" in html
     md = report.claims_table(claims_df, "md")
     assert md.count("\n|") == len(claims_df) + 2  # header, rule, one line per row
     out = report.write_claims_table(claims_df, tmp_path / "claims.md")
     assert out.read_text().startswith("Claims (")
     with pytest.raises(ValueError, match="fmt"):
-        report.claims_table(claims_df, "html")
+        report.claims_table(claims_df, "pdf")
 
 
 def test_captions_state_counts_and_verdicts(claims_df, tmp_path):

@@ -229,37 +229,71 @@ def _claims_html(claims: pd.DataFrame, detail: pd.DataFrame | None) -> str:
     return "\n".join(out)
 
 
+def _compact_html(claims: pd.DataFrame, detail: pd.DataFrame | None) -> str:
+    """The claim rows as one short line each (verdict, claim, task, p), for a narrow column."""
+    rows = claims[claims["role"] == "claim"] if "role" in claims else claims
+    out = ['<div class="claims-compact" style="font-size:90%">']
+    for r in rows.to_dict("records"):
+        verdict = _verdict_text(r)
+        colour = VERDICT_COLOURS.get(verdict, "#6e7781")
+        facts = "; ".join(x for x in (
+            f"test {r['test']}", _units_cell(r), _effect_cell(r),
+            f"family {r.get('family', '')}", f"p (Holm) {_p_cell(r)}") if x)
+        out.append(
+            f'<details style="border-top:1px solid #eee"><summary style="cursor:pointer;'
+            f'white-space:nowrap;overflow:hidden;text-overflow:ellipsis">'
+            f'<span style="display:inline-block;width:14em"><span style="background:{colour};'
+            f'color:white;padding:0 5px;border-radius:3px">{html.escape(verdict)}</span></span>'
+            f"<b>{html.escape(str(r['claim_id']))}</b> ({html.escape(str(r['task']))})</summary>"
+            f'<div style="margin:0.3em 0 0.6em 1.2em"><p><b>Claim:</b> '
+            f"{html.escape(str(r.get('claim', '')))}</p><p>{html.escape(facts)}.</p>"
+            f"<p>{html.escape(' '.join(str(r.get('detail', '')).split()))}</p>"
+            f"{_sensitivity_html(detail, r)}</div></details>")
+    out.append("</div>")
+    return "\n".join(out)
+
+
 def claims_table(claims: pd.DataFrame, fmt: str = "rst", with_detail: bool = True,
                  detail: pd.DataFrame | None = None) -> str:
-    """claims: the ``claims.parquet`` table; returns it as an RST table or Markdown.
+    """claims: the ``claims.parquet`` table; returns it for the report, as HTML or Markdown.
 
-    The RST form is raw HTML (docutils passes it through to ``snakemake
-    --report``): one line per row, a ``<details>`` element whose summary shows
-    the claim, test, unit and n, effect with CI, family, Holm-adjusted p and
-    the coloured verdict (auxiliary rows show their outcome), and whose body
-    holds the claim's words, the detail and, for the learning-onset claims,
-    the sensitivity grid from ``detail``.
+    ``"html"``: a standalone page (the report's *Claims* item), one line per
+    row: a ``<details>`` element whose summary shows the claim, test, unit and
+    n, effect with CI, family, Holm-adjusted p and the coloured verdict
+    (auxiliary rows show their outcome), and whose body holds the claim's
+    words, the detail and, for the learning-onset claims, the sensitivity grid
+    from ``detail``. ``"rst"``: the report's front page, which is a narrow
+    column: the claim rows only, one short line each (verdict, claim, task),
+    the rest folded, as raw HTML that docutils passes through. ``"md"``: a
+    Markdown table of every row.
 
     Args:
         claims: One row per (claim, task, role) as written by :mod:`swarmscale.claims`.
-        fmt: ``"rst"`` or ``"md"``.
-        with_detail: Add the detail sentence of each row (Markdown only; the
-            RST table always folds it).
+        fmt: ``"rst"``, ``"html"`` or ``"md"``.
+        with_detail: Add the detail sentence of each row (Markdown only).
         detail: ``claims_detail.parquet`` for the sensitivity grids (optional).
 
     Returns:
-        The table text.
+        The text.
 
     Raises:
         ValueError: For an unknown format.
 
     """
-    if fmt not in ("rst", "md"):
-        raise ValueError(f"fmt: expected 'rst' or 'md', got {fmt!r}")
+    if fmt not in ("rst", "md", "html"):
+        raise ValueError(f"fmt: expected 'rst', 'html' or 'md', got {fmt!r}")
     summary = _summary_line(claims)
+    if fmt == "html":
+        return ("<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>Claims</title>"
+                "</head><body style=\"font-family:sans-serif\">\n"
+                f"<h1>Claims and their verdicts</h1>\n<p>{html.escape(summary)}</p>\n"
+                f"{_claims_html(claims, detail)}\n</body></html>\n")
     if fmt == "rst":
-        body = _claims_html(claims, detail)
-        return (f"{summary}\n\n.. raw:: html\n\n"
+        body = _compact_html(claims, detail)
+        note = ("The full table, with the crowding controls, units, effects and families on "
+                "one line per row, is the *Claims* entry of this report "
+                "(``results/report/claims.html``).")
+        return (f"{summary} {note}\n\n.. raw:: html\n\n"
                 + "\n".join(f"   {line}" for line in body.splitlines()) + "\n")
     header = ["Claim", "Test", "Unit (n)", "Effect [95% CI]", "Family", "p (Holm)", "Verdict"]
     if with_detail:
@@ -284,7 +318,7 @@ def write_claims_table(claims: pd.DataFrame, out_path: str | Path, fmt: str | No
 
     Args:
         claims: The claims table.
-        out_path: ``.rst`` or ``.md`` file.
+        out_path: ``.rst``, ``.html`` or ``.md`` file.
         fmt: Override the format.
         detail: ``claims_detail.parquet`` (sensitivity grids), optional.
 
@@ -292,7 +326,9 @@ def write_claims_table(claims: pd.DataFrame, out_path: str | Path, fmt: str | No
         The written path.
 
     """
-    fmt = fmt or ("md" if str(out_path).endswith(".md") else "rst")
+    if fmt is None:
+        suffix = Path(out_path).suffix
+        fmt = {".md": "md", ".html": "html"}.get(suffix, "rst")
     return _atomic_write_text(out_path, claims_table(claims, fmt, detail=detail))
 
 

@@ -142,6 +142,7 @@ TABLE_RULES = {"train": "aggregate_train", "eval": "aggregate_eval",
 REPORT_TEXT = {
     "claims_rst": f"{RESULTS}/report/claims.rst",
     "claims_md": f"{RESULTS}/stats/claims.md",
+    "claims_html": f"{RESULTS}/report/claims.html",
     "provenance": f"{RESULTS}/report/provenance.rst",
 }
 CAPTION_FACTS = [f"{RESULTS}/report/captions/{name}.rst" for name in FIGURE_NAMES]

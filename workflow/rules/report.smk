@@ -117,7 +117,8 @@ rule report_text:
         claims_detail=CLAIMS_DETAIL,
         **TABLES,
     output:
-        **REPORT_TEXT,
+        **{key: path for key, path in REPORT_TEXT.items() if key != "claims_html"},
+        claims_html=report(REPORT_TEXT["claims_html"], caption="../../report/captions/claims.rst", category="Claims"),
         captions=CAPTION_FACTS,
     log:
         f"{RESULTS}/logs/report/report_text.log",
