@@ -44,11 +44,14 @@ def test_degradation_verdicts_follow_planted_slopes():
 
 
 def test_comparison_is_seed_level_holm_corrected_and_signed():
-    df = _table({"dgql": 0.05, "k8": 0.0})
-    out = compare_to_reference(df, "neighbours", ["dgql", "k8"], np.random.default_rng(0),
+    df = _table({"dgql": 0.05, "k8": 0.0, "k1": 0.10})
+    out = compare_to_reference(df, "neighbours", ["dgql", "k8", "k1"], np.random.default_rng(0),
                                n_boot=200)
     assert list(out.columns) == COMPARISON_COLUMNS
-    assert set(out["variant"]) == {"k8"} and set(out["unit"]) == {"seeds"}
+    worse = out[out["variant"] == "k1"].set_index("n_agents")
+    assert worse.loc[30, "verdict"] == "worse" and worse.loc[30, "diff"] > 0
+    out = out[out["variant"] == "k8"]
+    assert set(out["unit"]) == {"seeds"}
     by_n = out.set_index("n_agents")
     # identical below the knot (up to noise); clearly better (smaller distance) at 25 and 30
     assert by_n.loc[30, "verdict"] == "better" and by_n.loc[25, "verdict"] == "better"

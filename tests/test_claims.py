@@ -98,6 +98,8 @@ def test_not_reproduced_and_inconclusive():
     s, _ = claims.evaluate_claims(_only("b_distance_increases_with_n"), {"eval": ev})
     s = s.set_index(["claim_id", "task", "role"])
     assert _verdict(s, "b_distance_increases_with_n", "go_to_position") == "not reproduced"
+    assert s.loc[("b_distance_increases_with_n", "go_to_position", "claim"),
+                 "outcome"] == "effect in the opposite direction"
     flat, _ = claims.evaluate_claims(_only("b_distance_increases_with_n"),
                                      {"eval": eval_table(trend=False, rng_seed=3)})
     flat = flat.set_index(["claim_id", "task", "role"])
@@ -256,3 +258,14 @@ def _doc_columns(heading: str) -> list[str]:
 def test_metrics_doc_lists_the_claims_columns_in_order():
     assert _doc_columns("`claims.parquet`") == claims.SUMMARY_COLUMNS
     assert _doc_columns("`claims_detail.parquet`") == claims.DETAIL_COLUMNS
+
+
+def test_reproduced_but_control_missing_says_so():
+    ev = eval_table()
+    ev = ev[ev["variant"] != "greedy"]
+    s, _ = claims.evaluate_claims(_only("b_distance_increases_with_n"), {"eval": ev})
+    s = s.set_index(["claim_id", "task", "role"])
+    row = s.loc[("b_distance_increases_with_n", "go_to_position", "claim")]
+    assert row["verdict"] == "reproduced" and "geometry is not ruled out" in row["detail"]
+    assert s.loc[("b_distance_increases_with_n", "go_to_position", "negative control"),
+                 "outcome"] == "not tested"

@@ -792,8 +792,9 @@ def _test_learning_onset(claim, task, tables, ctx, subject: Subject) -> Outcome:
         raise NotTestedError(f"the band [{lo_b:g}, {paper + tol:g}] lies beyond the latest "
                              f"onset these runs can show ({last:g} = last point "
                              f"{episodes[-1]:g} - window {window:g})")
-    onsets = stats.learning_onsets(episodes, mat, window=window, threshold=frac, smooth=smooth)
-    onsets = onsets[~np.isnan(onsets)]
+    per_seed = stats.learning_onsets(episodes, mat, window=window, threshold=frac,
+                                     smooth=smooth)
+    onsets = per_seed[~np.isnan(per_seed)]
     if onsets.size == 0:
         raise NotTestedError("no seed has >= 4 finite points")
     p_equiv, p_out, inside = onset_tost(onsets, lo_b, hi_b)
@@ -818,7 +819,7 @@ def _test_learning_onset(claim, task, tables, ctx, subject: Subject) -> Outcome:
         f"Onset per seed from {claim['metric']} (first point after which the {smooth}-point "
         f"centred mean stays at or above {frac:g} of the way from the initial to the final "
         f"level for {window:g} episodes): "
-        + ", ".join(f"seed {s}: {_fmt(o, 4)}" for s, o in zip(seeds, onsets, strict=False))
+        + ", ".join(f"seed {s}: {_fmt(o, 4)}" for s, o in zip(seeds, per_seed, strict=True))
         + f". Median {_fmt(med, 4)} (CI {_fmt(ci_lo, 4)} to {_fmt(ci_hi, 4)}, exact coverage "
         f"{cover:.2f}); {int(inside)} of {onsets.size} seeds inside the band [{lo_b:g}, "
         f"{hi_b:g}]{clipped} around the paper's ~{paper:g}. Equivalence by two exact sign tests "
@@ -990,8 +991,8 @@ def _verdict(rec: dict[str, Any], out: Outcome, control: dict | None,
             why = ("the paired difference to greedy shows it as well" if d_sig
                    else "the greedy baseline does not show it")
             return "reproduced", f"Reproduced beyond geometry: {why}.", None
-        note = (" The crowding control could not run (no greedy rows)."
-                if rec.get("_has_controls") else "")
+        note = (" The crowding control could not run in full (see its rows), so geometry is "
+                "not ruled out." if rec.get("_has_controls") else "")
         return "reproduced", f"Significant in the paper's direction.{note}", None
     if opp:
         return "not reproduced", "Significant in the opposite direction.", None
