@@ -75,6 +75,11 @@ def test_reproduced_beyond_geometry(planted):
         assert _verdict(summary, "a1_functional_vs_random", task) == "reproduced"
         assert _verdict(summary, "a2_functional_vs_start", task) == "reproduced"
     assert _verdict(summary, "c1_near_zero_contacts", "obstacle_avoidance") == "reproduced"
+    c1 = summary.loc[("c1_near_zero_contacts", "obstacle_avoidance", "claim"), "detail"]
+    c2 = summary.loc[("c2_near_zero_paper_count", "obstacle_avoidance", "claim"), "detail"]
+    assert "rests on this row" in c1 and "Reported for comparison" in c2  # verdict_basis
+    assert "twice the training" in summary.loc[("d_degradation_accelerates", "go_to_position",
+                                                "claim"), "detail"]  # knot_reason
 
 
 def test_explained_by_geometry(planted):

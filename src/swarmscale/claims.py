@@ -643,6 +643,10 @@ def _test_per_n(claim, task, tables, ctx, subject: Subject) -> Outcome:
         f"{_fmt(w['effect_ci_low'])} to {_fmt(w['effect_ci_high'])}, t = {_fmt(w['statistic'])},"
         f" df = {_df(w['df'])}, {_variance_note(res)}). Mean difference per N: {per_n}."
     )
+    if "verdict_basis" in claim:
+        detail += (" The verdict of this paper claim rests on this row." if claim["verdict_basis"]
+                   else " Reported for comparison; the verdict of this paper claim rests on "
+                   "another row of its family.")
     return Outcome(
         statistic=float(w["statistic"]), df=float(w["df"]), p_claim=p_claim, p_opposite=p_opp,
         effect=float(w["effect"]), ci_low=float(w["effect_ci_low"]),
@@ -713,6 +717,8 @@ def _test_acceleration(claim, task, tables, ctx, subject: Subject) -> Outcome:
         f"Without the quadratic term (slope above minus below the knot, a description) "
         f"{_fmt(pw.estimate)} (95% CI {_fmt(pw_lo)} to {_fmt(pw_hi)}).{decide}"
     )
+    if claim.get("knot_reason"):
+        detail += f" Knot: {' '.join(str(claim['knot_reason']).split())}"
     return Outcome(res.t, res.df, p_c, p_o, res.estimate, lo, hi,
                    f"hinge beyond quadratic at N={knot:g} ({subject.label})", cube.unit,
                    cube.n_units, detail, crossed=res)

@@ -168,8 +168,9 @@ def _sensitivity_html(detail: pd.DataFrame | None, row: Mapping[str, Any]) -> st
     return "<p>Sensitivity of the onset to its window and threshold:</p>" + "".join(lines)
 
 
-_GRID = ("display:grid;grid-template-columns:21em 8.5em 7em 13em 8em 6em 14em;"
-         "column-gap:0.6em;align-items:baseline")
+_GRID = ("display:grid;grid-template-columns:1em minmax(12em,2.6fr) minmax(6em,1.1fr) "
+         "minmax(5.5em,0.9fr) minmax(8em,1.7fr) minmax(6em,1fr) minmax(4.5em,0.8fr) "
+         "minmax(9em,1.5fr);column-gap:0.6em;align-items:baseline")
 _CELL = "white-space:nowrap;overflow:hidden;text-overflow:ellipsis"
 
 
@@ -196,9 +197,8 @@ def _claims_html(claims: pd.DataFrame, detail: pd.DataFrame | None) -> str:
     head = ["Claim (task, role)", "Test", "Unit (n)", "Effect [95% CI]", "Family",
             "p (Holm)", "Verdict"]
     out = ['<div class="claims" style="font-size:85%;overflow-x:auto">',
-           f'<div style="{_GRID};font-weight:bold;border-bottom:1px solid #999;'
-           f'padding-left:1.2em">' + "".join(f'<span style="{_CELL}">{h}</span>' for h in head)
-           + "</div>"]
+           f'<div style="{_GRID};font-weight:bold;border-bottom:1px solid #999">'
+           + "".join(f'<span style="{_CELL}">{h}</span>' for h in ["", *head]) + "</div>"]
     for r in claims.to_dict("records"):
         verdict = _verdict_text(r)
         colour = VERDICT_COLOURS.get(verdict)
@@ -219,9 +219,9 @@ def _claims_html(claims: pd.DataFrame, detail: pd.DataFrame | None) -> str:
         body = html.escape(" ".join(str(r.get("detail", "")).split()))
         colour_line = "color:#57606a;" if aux else ""
         out.append(
-            f'<details style="border-top:1px solid #eee"><summary style="cursor:pointer;'
-            f'{colour_line}padding:2px 0"><div style="{_GRID};display:inline-grid">{line}'
-            f'</div></summary><div style="margin:0.3em 0 0.6em 1.2em;max-width:70em">'
+            f'<details style="border-top:1px solid #eee"><summary style="{_GRID};'
+            f'cursor:pointer;{colour_line}padding:2px 0"><span>&#9656;</span>{line}'
+            f'</summary><div style="margin:0.3em 0 0.6em 1.6em;max-width:70em">'
             f"<p><b>Claim:</b> {html.escape(str(r.get('claim', '')))}</p>"
             f"<p><b>Effect:</b> {html.escape(_effect_cell(r))}</p><p>{body}</p>"
             f"{_sensitivity_html(detail, r)}</div></details>")
