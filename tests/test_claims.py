@@ -274,3 +274,18 @@ def test_reproduced_but_control_missing_says_so():
     assert row["verdict"] == "reproduced" and "geometry is not ruled out" in row["detail"]
     assert s.loc[("b_distance_increases_with_n", "go_to_position", "negative control"),
                  "outcome"] == "not tested"
+
+
+@pytest.mark.parametrize("control_p,diff_p,want", [
+    (0.001, 0.5, "explained by geometry"),
+    (0.03, 0.5, "explained by geometry"),  # the control counts at the unadjusted alpha
+    (0.3, 0.5, "reproduced"),               # greedy does not show it
+    (0.001, 0.001, "reproduced"),           # beyond geometry: the difference shows it
+])
+def test_crowding_control_combination(control_p, diff_p, want):
+    out = claims.Outcome(3.0, 7.0, 0.001, 0.9, 0.1, 0.05, 0.15, "slope", "seeds", 8, "")
+    rec = dict(alpha=0.05, p_adjusted=0.003, p_opposite_adjusted=1.0, _floor_blocks=False,
+               _alpha_family=0.05 / 6, family_size=6, _has_controls=True)
+    control = dict(p_value=control_p, p_adjusted=min(1.0, 3 * control_p))
+    difference = dict(p_value=diff_p, p_adjusted=min(1.0, 2 * diff_p))
+    assert claims._verdict(rec, out, control, difference)[0] == want

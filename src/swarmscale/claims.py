@@ -54,8 +54,10 @@ three rows per task, ``role`` = ``claim`` (the test as the paper states it,
 on ``variant``), ``negative control`` (the same test on the greedy baseline,
 which has no learned coordination) and ``difference`` (the same test on the
 paired per-episode difference ``variant - greedy``). The claim's verdict is
-"explained by geometry" when it holds, greedy shows the effect as well and
-the difference does not; never "reproduced" then.
+"explained by geometry" when it holds, greedy shows the effect as well (at
+the unadjusted alpha: a negative control should be sensitive, and a false
+alarm there only makes the verdict more cautious) and the difference does
+not (after Holm); never "reproduced" then.
 
 Multiplicity: Holm within each family (``family`` in claims.yaml: one per
 paper claim, across its tasks and roles; the checks beyond the paper share
@@ -987,15 +989,18 @@ def _verdict(rec: dict[str, Any], out: Outcome, control: dict | None,
     tested = [r for r in (control, difference) if r is not None and "p_adjusted" in r]
     if sig:
         if control is not None and difference is not None and len(tested) == 2:
-            c_sig = control["p_adjusted"] < alpha
+            # the control is judged at the unadjusted alpha: a false alarm there can only
+            # make the verdict more cautious, a miss would let geometry pass as learning
+            c_sig = control["p_value"] < alpha
             d_sig = difference["p_adjusted"] < alpha
             if c_sig and not d_sig:
                 return ("explained by geometry",
                         "The effect holds for the policy, but the greedy baseline (no learned "
-                        "coordination) shows it too and the paired difference does not: the "
-                        "crowding of the start grid and the goal explains it.", None)
+                        "coordination) shows it too (unadjusted p < alpha) and the paired "
+                        "difference does not: the crowding of the start grid and the goal "
+                        "explains it.", None)
             why = ("the paired difference to greedy shows it as well" if d_sig
-                   else "the greedy baseline does not show it")
+                   else "the greedy baseline does not show it, even unadjusted")
             return "reproduced", f"Reproduced beyond geometry: {why}.", None
         note = (" The crowding control could not run in full (see its rows), so geometry is "
                 "not ruled out." if rec.get("_has_controls") else "")
