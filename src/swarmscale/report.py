@@ -114,13 +114,19 @@ VERDICT_ORDER = ("reproduced", "not reproduced", "explained by geometry", "incon
                  "underpowered by design", "not tested")
 
 
-def _effect_cell(row: Mapping[str, Any]) -> str:
+def _short_effect(row: Mapping[str, Any]) -> str:
+    """``effect [ci_low, ci_high]``, or empty when the row has no effect."""
     if not np.isfinite(float(row.get("effect", np.nan))):
         return ""
     ci = ""
     if np.isfinite(float(row.get("effect_ci_low", np.nan))):
         ci = f" [{_fmt(row['effect_ci_low'])}, {_fmt(row['effect_ci_high'])}]"
-    return f"{row.get('effect_name', '')}: {_fmt(row['effect'])}{ci}"
+    return f"{_fmt(row['effect'])}{ci}"
+
+
+def _effect_cell(row: Mapping[str, Any]) -> str:
+    short = _short_effect(row)
+    return f"{row.get('effect_name', '')}: {short}" if short else ""
 
 
 def _units_cell(row: Mapping[str, Any]) -> str:
@@ -172,15 +178,6 @@ _GRID = ("display:grid;grid-template-columns:1em minmax(12em,2.6fr) minmax(6em,1
          "minmax(5.5em,0.9fr) minmax(8em,1.7fr) minmax(6em,1fr) minmax(4.5em,0.8fr) "
          "minmax(9em,1.5fr);column-gap:0.6em;align-items:baseline")
 _CELL = "white-space:nowrap;overflow:hidden;text-overflow:ellipsis"
-
-
-def _short_effect(row: Mapping[str, Any]) -> str:
-    if not np.isfinite(float(row.get("effect", np.nan))):
-        return ""
-    ci = ""
-    if np.isfinite(float(row.get("effect_ci_low", np.nan))):
-        ci = f" [{_fmt(row['effect_ci_low'])}, {_fmt(row['effect_ci_high'])}]"
-    return f"{_fmt(row['effect'])}{ci}"
 
 
 def _p_cell(row: Mapping[str, Any]) -> str:
