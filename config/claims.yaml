@@ -13,7 +13,7 @@
 #   table      train | eval
 #   variant    the policy under test (default: dgql, the paper policy)
 #   metric     the column tested
-#   test       one of swarmscale.claims.TESTS (see the module docstring)
+#   test       one of swarmscale.claim_tests.TESTS (see that module's docstring)
 #   direction  the paper's direction: less | greater (of variant vs reference, or of the trend)
 #   alpha      family-wise significance level
 #   sizes      zero_shot (every evaluated N > N_train) | all | explicit list of N

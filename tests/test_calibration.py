@@ -2,7 +2,7 @@
 
 Each test draws >= 400 repetitions from a named design with fixed Generator
 seeds, calls the same array-level function the claims driver calls
-(``swarmscale.claims`` pure tests, ``swarmscale.stats``), and checks that the
+(``swarmscale.claim_tests`` cores, ``swarmscale.stats``), and checks that the
 false-positive rate at alpha = 0.05 is at most 0.07 and that the power on a
 planted effect of the stated size is at least 0.8. Sizes are the paper's
 (N = 15..30, 32 paired episodes, 8 seeds; ablations 3 seeds).
@@ -23,7 +23,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from swarmscale import claims, stats
+from swarmscale import claim_tests, stats
 
 SIZES = np.arange(15.0, 31.0)
 X = SIZES - SIZES.mean()
@@ -69,11 +69,11 @@ def _rate(draw, reps=REPS, seed=0):
 def test_trend_over_n_null_and_power(design):
     """Null: no slope. Power: a slope of 0.01 m per agent (0.15 m over N = 15..30)."""
     def null(rng):
-        return claims.slope_result([_cube(rng, 8, design)], SIZES).p_value("greater") < ALPHA
+        return claim_tests.slope_result([_cube(rng, 8, design)], SIZES).p_value("greater") < ALPHA
 
     def planted(rng):
         y = _cube(rng, 8, design, curve=0.01 * X)
-        return claims.slope_result([y], SIZES).p_value("greater") < ALPHA
+        return claim_tests.slope_result([y], SIZES).p_value("greater") < ALPHA
 
     assert _rate(null, reps=1000) <= MAX_FPR  # true rates 0.047-0.051 (4000 repetitions)
     assert _rate(planted, seed=1) >= MIN_POWER
@@ -89,7 +89,7 @@ def test_difference_to_greedy_null_and_power():
         greedy = geometry[None, :, None] + start + rng.normal(0, 0.02, (1, SIZES.size, 32))
         dgql = (greedy + _cube(rng, 8, dict(seed=0.08, seed_slope=0.004, noise=0.05),
                                curve=extra * X))
-        return claims.slope_result([dgql - greedy], SIZES).p_value("greater") < ALPHA
+        return claim_tests.slope_result([dgql - greedy], SIZES).p_value("greater") < ALPHA
 
     assert _rate(lambda r: diff(r, 0.0)) <= MAX_FPR
     assert _rate(lambda r: diff(r, 0.01), seed=1) >= MIN_POWER
@@ -108,11 +108,11 @@ def test_acceleration_null_is_a_smooth_convex_curve(design):
 
     def null(rng):
         y = _cube(rng, 8, design, curve=convex)
-        return claims.hinge_result([y], SIZES, 20).p_value("greater") < ALPHA
+        return claim_tests.hinge_result([y], SIZES, 20).p_value("greater") < ALPHA
 
     def planted(rng):
         y = _cube(rng, 8, design, curve=convex + 0.03 * np.maximum(0, SIZES - 20))
-        return claims.hinge_result([y], SIZES, 20).p_value("greater") < ALPHA
+        return claim_tests.hinge_result([y], SIZES, 20).p_value("greater") < ALPHA
 
     assert _rate(null) <= MAX_FPR
     if design is MIXED:
@@ -182,7 +182,7 @@ def test_slope_difference_8_vs_3_seeds_null_and_power():
         a = shared + _cube(rng, 3, dict(seed=0.08, seed_slope=0.004, noise=0.05),
                            curve=-delta * X)
         b = shared + _cube(rng, 8, dict(seed=0.08, seed_slope=0.004, noise=0.05))
-        return claims.slope_result([a, b], SIZES).p_value("less") < ALPHA
+        return claim_tests.slope_result([a, b], SIZES).p_value("less") < ALPHA
 
     assert _rate(lambda r: draw(r, 0.0)) <= MAX_FPR
     assert _rate(lambda r: draw(r, 0.012), seed=1) >= MIN_POWER
@@ -222,12 +222,12 @@ def test_onset_tost_null_at_the_band_edge_and_power():
     Power: all onsets near 70 with the oscillating design, band [25, 175]."""
     def null(rng):
         onsets = 175 + rng.normal(0, 30, 8)
-        return claims.onset_tost(onsets, 25, 175)[0] < ALPHA
+        return claim_tests.onset_tost(onsets, 25, 175)[0] < ALPHA
 
     def planted(rng):
         curves, _ = _oscillating_curves(rng)
         onsets = stats.learning_onsets(VAL_EPISODES, curves, window=50)
-        return claims.onset_tost(onsets, 25, 175)[0] < ALPHA
+        return claim_tests.onset_tost(onsets, 25, 175)[0] < ALPHA
 
     assert _rate(null) <= MAX_FPR
     assert _rate(planted, reps=REPS // 4, seed=1) >= MIN_POWER
@@ -249,7 +249,7 @@ def test_trend_over_episodes_null_with_autocorrelated_curves():
 
     def draw(rng, rise):
         y = _ar1(rng, 8, 300) + rng.normal(0, 1, (8, 1)) + rise * ep / 300
-        rhos = claims.per_seed_rho(ep, y)
+        rhos = claim_tests.per_seed_rho(ep, y)
         return stats.sign_test(rhos, "greater").p_value < ALPHA
 
     assert _rate(lambda r: draw(r, 0.0)) <= MAX_FPR
@@ -267,7 +267,7 @@ def test_variability_shrinks_null_and_power():
     def draw(rng, late_scale):
         y = _ar1(rng, 8, n, phi=0.5) + 0.02 * ep
         y[:, late] = 0.02 * ep[late] + late_scale * (y[:, late] - 0.02 * ep[late])
-        r = claims.sd_log_ratios(ep, y, mid, late)
+        r = claim_tests.sd_log_ratios(ep, y, mid, late)
         return stats.sign_test(r, "less").p_value < ALPHA
 
     assert _rate(lambda r: draw(r, 1.0)) <= MAX_FPR

@@ -8,7 +8,7 @@ import pytest
 import yaml
 from _synthetic import eval_table, train_table
 
-from swarmscale import claims
+from swarmscale import claim_tests, claims
 
 CLAIMS_YAML = Path(__file__).resolve().parents[1] / "config" / "claims.yaml"
 
@@ -283,7 +283,7 @@ def test_reproduced_but_control_missing_says_so():
     (0.001, 0.001, "reproduced"),           # beyond geometry: the difference shows it
 ])
 def test_crowding_control_combination(control_p, diff_p, want):
-    out = claims.Outcome(3.0, 7.0, 0.001, 0.9, 0.1, 0.05, 0.15, "slope", "seeds", 8, "")
+    out = claim_tests.Outcome(3.0, 7.0, 0.001, 0.9, 0.1, 0.05, 0.15, "slope", "seeds", 8, "")
     rec = dict(alpha=0.05, p_adjusted=0.003, p_opposite_adjusted=1.0, _floor_blocks=False,
                _alpha_family=0.05 / 6, family_size=6, _has_controls=True)
     control = dict(p_value=control_p, p_adjusted=min(1.0, 3 * control_p))
