@@ -88,6 +88,10 @@ def test_missing_variant_or_one_seed_is_not_tested_not_a_crash():
                                     n_boot=20)["verdict"]) == {"not tested"}
     html = summary_html("g", comp, deg)
     assert "not tested" in html
+    small = _table({"dgql": 0.05}, sizes=(10, 15, 20))  # one size at 2 N_train: not tested
+    ref_only = degradation_beyond(small, "g", ["dgql"], 10)
+    assert ref_only["verdict"].tolist() == ["not tested"]
+    assert "<b>go_to_position, dgql</b>" not in summary_html("g", comp, ref_only)
 
 
 def test_deterministic_with_seeded_generator():

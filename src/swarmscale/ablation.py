@@ -207,7 +207,7 @@ def summary_html(group: str, comparisons: pd.DataFrame, degradation: pd.DataFram
     if degradation.empty:
         parts.append("<p>No evaluation data for this group.</p>")
     for _, r in degradation.iterrows():
-        if r["verdict"] in ("reference",):
+        if r["verdict"] == "reference" or r["variant"] == r["reference"]:
             continue
         if r["verdict"] == "not tested":
             parts.append(f"<p><b>{r['task']}, {r['variant']}</b>: not tested (missing data, "
