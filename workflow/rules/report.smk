@@ -16,9 +16,6 @@ rule stats_claims:
         f"{RESULTS}/logs/report/stats_claims.log",
     benchmark:
         f"{RESULTS}/benchmarks/report/stats_claims.tsv"
-    params:
-        seed=config["report"]["seed"],
-        n_boot=config["report"]["n_boot"],
     threads: 1
     script:
         "../scripts/stats.py"
@@ -117,9 +114,11 @@ rule figure_fig_zero_shot:
 rule report_text:
     input:
         claims=CLAIMS,
+        claims_detail=CLAIMS_DETAIL,
         **TABLES,
     output:
-        **REPORT_TEXT,
+        **{key: path for key, path in REPORT_TEXT.items() if key != "claims_html"},
+        claims_html=report(REPORT_TEXT["claims_html"], caption="../../report/captions/claims.rst", category="Claims"),
         captions=CAPTION_FACTS,
     log:
         f"{RESULTS}/logs/report/report_text.log",
