@@ -61,59 +61,46 @@ def test_dense_dropout_active_in_training_mode():
     assert torch.equal(dense_q(model, obs, nbr), dense_q(model, obs, nbr))
 
 
-@pytest.mark.parametrize("layers", [1, 2])
-@pytest.mark.parametrize("self_loops", [True, False])
-@pytest.mark.parametrize("activation", ["relu", "tanh", "elu"])
-def test_hand_derived_gat_step_matches_autograd(layers, self_loops, activation):
-    from swarmscale.dense import GATTDStep
-
-    torch.manual_seed(3)
-    cfg = ModelConfig(layers=layers, self_loops=self_loops, activation=activation, dropout=0.2)
-    model = GraphQNetwork(cfg).train()
-    assert GATTDStep.supports(model)
-    step = GATTDStep(model)
-    b, n = 5, 7
-    obs = torch.randn(b, n, 6)
-    nbr = knn_neighbours(obs[..., :2], cfg.k)
-    actions = torch.randint(0, 9, (b, n))
-    y = torch.randn(b, n)
-    masks = [torch.empty(b * n, cfg.hidden).bernoulli_(0.8).div_(0.8) for _ in range(layers)]
-    # autograd reference with the same dropout masks
-    it = iter(masks)
-    model.dropout.register_forward_hook(lambda mod, inp, out: inp[0] * next(it).view_as(inp[0]))
-    model.zero_grad()
-    q = dense_q(model, obs, nbr)
-    ref = ((q.gather(-1, actions.unsqueeze(-1)).squeeze(-1) - y) ** 2).mean()
-    ref.backward()
-    want = {k: p.grad.clone() for k, p in model.named_parameters()}
-    model.zero_grad()
-    loss = step(obs, nbr, actions, y, masks=masks)
-    torch.testing.assert_close(loss, ref.detach(), atol=1e-6, rtol=1e-5)
-    for name, p in model.named_parameters():
-        torch.testing.assert_close(p.grad, want[name], atol=1e-6, rtol=1e-5, msg=name)
-
-
-def test_hand_derived_step_supports_only_gat():
-    from swarmscale.dense import GATTDStep
-
-    assert not GATTDStep.supports(GraphQNetwork(ModelConfig(aggregator="gcn")))
-    assert GATTDStep.supports(GraphQNetwork(ModelConfig()))
-
-
-@pytest.mark.parametrize("self_loops", [True, False])
-def test_block_indices_equal_per_batch_indices(self_loops):
-    from swarmscale.dense import GATTDStep
-
+def test_explicit_masks_replace_dropout():
     torch.manual_seed(0)
-    model = GraphQNetwork(ModelConfig(self_loops=self_loops, dropout=0.0))
-    step = GATTDStep(model)
-    obs = torch.randn(3, 4, 6, 6)
-    nbr = knn_neighbours(obs[..., :2].reshape(12, 6, 2), 5).view(3, 4, 6, 5)
-    actions, y = torch.randint(0, 9, (4, 6)), torch.randn(4, 6)
-    for c, index in enumerate(step.indices(nbr)):
-        model.zero_grad()
-        a = step(obs[c], nbr[c], actions, y)
-        ga = [p.grad.clone() for p in model.parameters()]
-        b = step(obs[c], nbr[c], actions, y, index=index)
-        assert torch.equal(a, b)
-        assert all(torch.equal(g, p.grad) for g, p in zip(ga, model.parameters(), strict=True))
+    model = GraphQNetwork(ModelConfig(dropout=0.5, layers=2)).train()
+    obs = torch.randn(2, 5, 6)
+    nbr = knn_neighbours(obs[..., :2], 5)
+    ones = [torch.ones(2, 5, 32)] * 2
+    rng = torch.get_rng_state()
+    q = dense_q(model, obs, nbr, ones)
+    assert torch.equal(torch.get_rng_state(), rng)  # no random number drawn
+    assert torch.equal(q, dense_q(model.eval(), obs, nbr))  # all-ones masks = no dropout
+    masks = [torch.bernoulli(torch.full((2, 5, 32), 0.5)) * 2 for _ in range(2)]
+    pyg = model(obs.reshape(10, 6), neighbours_to_edge_index(nbr),
+                masks=[m.reshape(10, 32) for m in masks]).view(2, 5, 9)
+    torch.testing.assert_close(dense_q(model, obs, nbr, masks), pyg, atol=1e-5, rtol=1e-5)
+
+
+@pytest.mark.parametrize("aggregator", ["gat", "gcn", "sage", "sum", "max"])
+def test_duplicate_neighbours_count_twice_as_in_pyg(aggregator):
+    """A neighbour listed twice is two edges, for the dense forms as for PyG's scatter."""
+    torch.manual_seed(2)
+    model = GraphQNetwork(ModelConfig(aggregator=aggregator, hidden=8, head_hidden=8)).eval()
+    obs = torch.randn(2, 5, 6)
+    nbr = knn_neighbours(obs[..., :2], 3)
+    nbr[:, :, 2] = nbr[:, :, 0]  # every agent hears its nearest neighbour twice
+    torch.testing.assert_close(dense_q(model, obs, nbr), _pyg_q(model, obs, nbr),
+                               atol=1e-5, rtol=1e-5)
+
+
+def test_layer_without_dense_form_is_named():
+    from torch_geometric.nn import GATConv
+
+    from swarmscale.dense import NoDenseFormError, has_dense_form
+
+    model = GraphQNetwork(ModelConfig())
+    assert has_dense_form(model)
+    model.convs[0] = type("OtherConv", (GATConv,), {})(6, 32)
+    assert not has_dense_form(model)
+    with pytest.raises(NoDenseFormError, match="aggregator 'gat': OtherConv"):
+        dense_q(model, torch.randn(1, 3, 6), torch.tensor([[[1], [0], [0]]]))
+    wide = GraphQNetwork(ModelConfig())
+    wide.convs[0] = GATConv(6, 32, heads=2, concat=False)
+    with pytest.raises(NoDenseFormError, match="heads=1"):
+        dense_q(wide, torch.randn(1, 3, 6), torch.tensor([[[1], [0], [0]]]))

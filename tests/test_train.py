@@ -1,4 +1,4 @@
-"""DGQL training: TD target, target sync, epsilon, determinism, errors, checkpoints."""
+"""DGQL training: TD target, target sync, epsilon, determinism, seed stacking, errors."""
 
 import dataclasses
 import math
@@ -7,7 +7,6 @@ import pandas as pd
 import pytest
 import torch
 
-from swarmscale import train as train_mod
 from swarmscale.checkpoint import CheckpointError, load_policy, save_policy
 from swarmscale.config import ModelConfig, RunConfig, TaskConfig, TrainConfig
 from swarmscale.model import GraphQNetwork
@@ -18,6 +17,7 @@ from swarmscale.train import (
     td_target,
     train,
     train_episode_seed,
+    train_seeds,
 )
 
 
@@ -51,8 +51,7 @@ def test_target_network_syncs_exactly_every_period():
     trainer = Trainer(tiny_run(target_update=5))
     trainer.collect(4, [0, 1], validate=False)  # 16 transitions: no learning yet
     trainer.collect(4, [2, 3], validate=False)  # 32 at the last step: 2 gradient steps
-    snapshot = lambda: torch.cat([p.detach().clone().reshape(-1)  # noqa: E731
-                                  for p in trainer.target.parameters()])
+    snapshot = lambda: trainer.learner.target.clone()  # noqa: E731
     changes = []
     before = snapshot()
     for _ in range(23):
@@ -61,8 +60,7 @@ def test_target_network_syncs_exactly_every_period():
         changes.append(not torch.equal(now, before))
         before = now
         if changes[-1]:
-            online = torch.cat([p.detach().reshape(-1) for p in trainer.online.parameters()])
-            assert torch.equal(now, online)
+            assert torch.equal(now, trainer.learner.online)
     steps = [trainer.grad_steps - 23 + i + 1 for i, c in enumerate(changes) if c]
     assert steps and all(s % 5 == 0 for s in steps)
     assert len(steps) == sum(1 for s in range(trainer.grad_steps - 22, trainer.grad_steps + 1)
@@ -89,13 +87,13 @@ def test_epsilon_endpoints():
 
 def test_exploration_modes():
     trainer = Trainer(tiny_run(exploration="joint"))
-    greedy = torch.zeros(200, 6, dtype=torch.int64)
-    acts = trainer._explore(greedy, torch.full((200,), 0.5))
+    greedy = torch.zeros(1, 200, 6, dtype=torch.int64)
+    acts = trainer._explore(greedy, torch.full((200,), 0.5))[0]
     explored = (acts != 0).any(dim=1)
     # joint: an explored swarm draws all agents at random (some may pick 0 by chance)
     assert 0.3 < explored.float().mean() < 0.7
     trainer = Trainer(tiny_run())
-    acts = trainer._explore(greedy, torch.tensor([0.0] * 100 + [1.0] * 100))
+    acts = trainer._explore(greedy, torch.tensor([0.0] * 100 + [1.0] * 100))[0]
     assert (acts[:100] == 0).all() and (acts[100:] != 0).float().mean() > 0.8
 
 
@@ -159,20 +157,21 @@ def test_obstacle_task_trains(tmp_path):
 
 
 @pytest.mark.parametrize("backend", ["dense", "pyg"])
-def test_non_finite_loss_raises(tmp_path, monkeypatch, backend):
-    real = train_mod.td_loss
-    monkeypatch.setattr(train_mod, "td_loss", lambda q, a, y: real(q, a, y) * float("nan"))
-    monkeypatch.setattr(train_mod.FusedGATUpdate, "__call__",
-                        lambda self, *args, **kw: torch.tensor(float("nan")))
-    with pytest.raises(FloatingPointError, match="non-finite TD loss at gradient step"):
+def test_non_finite_loss_raises_naming_the_seed(tmp_path, monkeypatch, backend):
+    from swarmscale import step as step_mod
+
+    real = step_mod.td_loss
+    monkeypatch.setattr(step_mod, "td_loss", lambda q, a, y: real(q, a, y) * float("nan"))
+    with pytest.raises(FloatingPointError,
+                       match="non-finite TD loss at gradient step 0 of seed 0"):
         _train(tmp_path, "nan", tiny_run(backend=backend))
 
 
 def test_non_finite_q_values_raise():
-    trainer = Trainer(tiny_run())
-    with torch.no_grad():
-        trainer.online.head[-1].bias.fill_(float("inf"))
-    with pytest.raises(FloatingPointError, match="non-finite Q-values.*episodes 0..1, step 0"):
+    trainer = Trainer([tiny_run(seed=s) for s in (0, 5)])
+    trainer.learner.online[1, -9:] = float("inf")  # seed 5's output bias
+    with pytest.raises(FloatingPointError,
+                       match="non-finite Q-values.*episodes 0..1, step 0, seed 5"):
         trainer.collect(4, [0, 1], validate=False)
 
 
@@ -199,20 +198,70 @@ def test_bad_checkpoints(tmp_path):
     assert loaded == run and meta["best_episode"] == 3
 
 
-def test_flat_adam_equals_torch_adam_bitwise():
-    from swarmscale.train import FlatAdam
+def _stored_actions(trainer, index):
+    """Every action seed ``index`` of a trainer has taken (its replay, in order)."""
+    ring = trainer.replay.rings[trainer.cfg.n_agents]
+    order = (ring.start + torch.arange(ring.size)) % ring.alloc
+    return ring.data["actions"][index, order]
 
-    torch.manual_seed(0)
-    a = torch.nn.Parameter(torch.randn(50))
-    b = torch.nn.Parameter(a.detach().clone())
-    ours = FlatAdam(a, lr=1e-3)
-    ref = torch.optim.Adam([b], lr=1e-3, foreach=False)
-    for _ in range(20):
-        g = torch.randn(50)
-        a.grad, b.grad = g.clone(), g.clone()
-        ours.step()
-        ref.step()
-    assert torch.equal(a, b)
+
+def test_a_seed_alone_equals_the_same_seed_among_eight(tmp_path):
+    """Seed 3 trained alone and inside seeds 0..7: same actions, same curve rows (eager)."""
+    over = dict(episodes=20, validate_every=4)
+    alone = Trainer(tiny_run(seed=3, **over))
+    rows_alone = alone.fit()[0].rows
+    together = Trainer([tiny_run(seed=s, **over) for s in range(8)])
+    results = together.fit()
+    rows_together = results[3].rows
+    assert together.grad_steps == alone.grad_steps > 100  # it learned throughout
+    assert torch.equal(_stored_actions(alone, 0), _stored_actions(together, 3))
+    assert len(rows_alone) == len(rows_together) == 20
+    for a, b in zip(rows_alone, rows_together, strict=True):
+        for key in ("episode", "seed", "epsilon", "env_steps", "grad_steps"):
+            assert a[key] == b[key], key
+        for key in ("collective_return", "td_loss", "val_return"):
+            assert (math.isnan(a[key]) and math.isnan(b[key])) or a[key] == pytest.approx(
+                b[key], rel=1e-5, abs=1e-5), key
+    assert torch.equal(alone.learner.online[0], together.learner.online[3])
+    others = [r.rows[-1]["collective_return"] for r in results]
+    assert len(set(others)) == 8  # the seeds did differ
+
+
+def test_train_seeds_writes_every_seed_as_train_does(tmp_path):
+    runs = [tiny_run(seed=s, episodes=5) for s in (1, 0)]
+    paths = [(tmp_path / f"s{r.seed}" / "policy.pt", tmp_path / f"s{r.seed}" / "curve.parquet")
+             for r in runs]
+    out = train_seeds(runs, [p for p, _ in paths], [c for _, c in paths], progress=False)
+    assert [o["episodes"] for o in out] == [5, 5]
+    single = _train(tmp_path, "single", runs[0])
+    stacked = pd.read_parquet(paths[0][1])
+    alone = pd.read_parquet(tmp_path / "single" / "curve.parquet")
+    cols = [c for c in stacked.columns if c != "wall_seconds"]
+    pd.testing.assert_frame_equal(stacked[cols], alone[cols])
+    assert stacked["seed"].unique().tolist() == [1]
+    assert pd.read_parquet(paths[1][1])["seed"].unique().tolist() == [0]
+    model, loaded, meta = load_policy(paths[0][0], task="go_to_position", variant="dgql")
+    assert loaded == runs[0] and meta["best_episode"] == single["best_episode"]
+    assert meta["extra"]["seeds_in_job"] == [1, 0]
+
+
+def test_runs_that_cannot_train_together_are_refused(tmp_path):
+    with pytest.raises(ValueError, match="share task, variant and config; seed 1"):
+        Trainer([tiny_run(seed=0), tiny_run(seed=1, lr=1e-2)])
+    with pytest.raises(ValueError, match="duplicate seeds"):
+        Trainer([tiny_run(seed=0), tiny_run(seed=0)])
+    with pytest.raises(ValueError, match="scale-aware.*one seed per Trainer"):
+        Trainer([tiny_run(seed=s, n_agents_range=(3, 5), num_envs=1) for s in (0, 1)])
+    with pytest.raises(ValueError, match="2 runs need as many policy and curve paths"):
+        train_seeds([tiny_run(seed=0), tiny_run(seed=1)], ["a"], ["b"])
+
+
+def test_scale_aware_seeds_train_one_after_the_other(tmp_path):
+    runs = [tiny_run(seed=s, episodes=3, n_agents_range=(3, 5), num_envs=1) for s in (0, 1)]
+    out = train_seeds(runs, [tmp_path / f"p{s}.pt" for s in (0, 1)],
+                      [tmp_path / f"c{s}.parquet" for s in (0, 1)], progress=False)
+    alone = _train(tmp_path, "alone", runs[1])
+    assert out[1]["val_return"] == alone["val_return"] and len(out) == 2
 
 
 @pytest.mark.parametrize("task", ["go_to_position", "obstacle_avoidance"])

@@ -18,9 +18,8 @@ size, so the same weights run on any N (the zero-shot contract).
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 
-import torch
 from torch import Tensor, nn
 from torch_geometric.nn import GATConv, GCNConv, GraphConv, SAGEConv
 
@@ -89,17 +88,27 @@ class GraphQNetwork(nn.Module):
         head.append(nn.Linear(width, cfg.n_actions))
         self.head = nn.Sequential(*head)
 
-    def layer(self, index: int, h: Tensor, edge_index: Tensor) -> Tensor:
+    def layer(
+        self, index: int, h: Tensor, edge_index: Tensor, mask: Tensor | None = None
+    ) -> Tensor:
         """One message-passing round: conv, activation, dropout.
 
+        Args:
+            index: Layer index.
+            h: Node embeddings.
+            edge_index: Edges (ignored without communication).
+            mask: Explicit dropout mask (scaled by 1 / (1 - p)); None applies
+                ``self.dropout`` (identity in eval mode).
+
         Shapes:
-            h: (num_nodes, width_in); edge_index: (2, num_edges) -> (num_nodes, hidden)
+            h: (num_nodes, width_in); edge_index: (2, num_edges); mask: (num_nodes, hidden)
+            -> (num_nodes, hidden)
         """
         conv = self.convs[index]
-        out = conv(h) if not self.communicates else conv(h, edge_index)
-        return self.dropout(self.act(out))
+        out = self.act(conv(h) if not self.communicates else conv(h, edge_index))
+        return self.dropout(out) if mask is None else out * mask
 
-    def embed(self, x: Tensor, edge_index: Tensor) -> Tensor:
+    def embed(self, x: Tensor, edge_index: Tensor, masks: Sequence[Tensor] | None = None) -> Tensor:
         """Final embeddings h^(K) after K message-passing rounds.
 
         Shapes:
@@ -107,22 +116,20 @@ class GraphQNetwork(nn.Module):
         """
         h = x
         for i in range(len(self.convs)):
-            h = self.layer(i, h, edge_index)
+            h = self.layer(i, h, edge_index, None if masks is None else masks[i])
         return h
 
-    def forward(self, x: Tensor, edge_index: Tensor) -> Tensor:
+    def forward(
+        self, x: Tensor, edge_index: Tensor, masks: Sequence[Tensor] | None = None
+    ) -> Tensor:
         """Q-values of every agent (centralised, batched forward pass).
+
+        Args:
+            x: Node observations.
+            edge_index: Edges ``[source, target]``.
+            masks: Explicit dropout masks, one per layer (see :meth:`layer`).
 
         Shapes:
             x: (num_nodes, n_obs); edge_index: (2, num_edges) -> (num_nodes, n_actions)
         """
-        return self.head(self.embed(x, edge_index))
-
-    @torch.no_grad()
-    def greedy(self, x: Tensor, edge_index: Tensor) -> Tensor:
-        """Greedy actions, ties to the lowest index.
-
-        Shapes:
-            x: (num_nodes, n_obs) -> (num_nodes,) int64
-        """
-        return self(x, edge_index).argmax(dim=-1)
+        return self.head(self.embed(x, edge_index, masks))

@@ -1,66 +1,123 @@
-"""The optimiser side of DGQL's learning step: one flat parameter, Adam, the fused update.
+"""Adam and gradient clipping as plain tensor functions, on flat parameter vectors.
 
-* :func:`flatten_parameters` makes every parameter of a network a view into
-  one flat tensor, so Adam and clipping run on one tensor.
-* :class:`FlatAdam` is ``torch.optim.Adam``'s exact single-tensor update on it
-  (bit-equal, tested).
-* :class:`FusedGATUpdate` is a whole gradient step of a GAT graph Q-network --
-  TD loss, hand-derived gradients (:class:`swarmscale.dense.GATTDStep`),
-  optional gradient-norm clipping and the Adam update -- written as one
-  function of tensors, so that ``torch.compile`` turns it into one graph
-  (``train.compile: true``). Its target and acting forwards
-  (:meth:`FusedGATUpdate.q_values`) are compiled alike.
+DGQL's learner (:mod:`swarmscale.step`) keeps each seed's parameters as one
+flat vector (a row of an ``(S, P)`` tensor), so Adam and clipping are a
+handful of elementwise ops on one tensor, and they can live inside the traced,
+``vmap``-ed gradient step:
 
-Compiled and eager forms compute the same maths; they differ in float
-rounding only (inductor fuses and reorders elementwise ops), which
-``tests/test_optim.py`` bounds over a run of updates.
+* :func:`adam_update` is ``torch.optim.Adam``'s single-tensor update
+  (``foreach=False``, no weight decay, no amsgrad), kernel for kernel, out of
+  place; :class:`FlatAdam` is the same update in place with its state, for
+  one parameter (both bit-equal to ``torch.optim.Adam``, ``tests/test_optim.py``).
+* :func:`clip_coefficient` is ``torch.nn.utils.clip_grad_norm_``'s factor,
+  the norm taken over the per-parameter norms as that function does.
+* :func:`parameter_layout` and :func:`unflatten` map between a network's
+  parameters and its flat vector (``model.parameters()`` order).
 """
 
 from __future__ import annotations
 
-import logging
+from collections.abc import Sequence
+from dataclasses import dataclass
 
 import torch
 from torch import Tensor, nn
 
-from swarmscale.dense import GATTDStep
+__all__ = [
+    "FlatAdam", "ParameterLayout", "adam_update", "clip_coefficient", "flatten_parameters",
+    "parameter_layout", "unflatten",
+]
 
-log = logging.getLogger(__name__)
 
-__all__ = ["FlatAdam", "FusedGATUpdate", "check_compiler", "flatten_parameters"]
+@dataclass(frozen=True)
+class ParameterLayout:
+    """Where each parameter of a network lives in its flat vector."""
+
+    names: tuple[str, ...]
+    """Parameter names, ``named_parameters()`` order."""
+    shapes: tuple[tuple[int, ...], ...]
+    """Shape of each parameter."""
+    numels: tuple[int, ...]
+    """Element count of each parameter (its length in the flat vector)."""
+
+    @property
+    def size(self) -> int:
+        """Length P of the flat vector."""
+        return sum(self.numels)
+
+    def views(self, flat: Tensor) -> dict[str, Tensor]:
+        """Name -> view of ``flat`` shaped like the parameter (for ``functional_call``).
+
+        Shapes:
+            flat: (P,) -> views of it
+        """
+        parts = flat.split(self.numels)
+        return {n: t.view(s) for n, t, s in zip(self.names, parts, self.shapes, strict=True)}
 
 
-def flatten_parameters(model: nn.Module) -> nn.Parameter:
-    """Make every parameter (and its gradient) a view into one flat tensor.
+def parameter_layout(model: nn.Module) -> ParameterLayout:
+    """The flat layout of ``model``'s parameters."""
+    named = list(model.named_parameters())
+    return ParameterLayout(
+        tuple(n for n, _ in named), tuple(tuple(p.shape) for _, p in named),
+        tuple(p.numel() for _, p in named),
+    )
 
-    Adam and gradient clipping then run on one tensor instead of one per
-    parameter (the same elementwise maths). ``state_dict``/``load_state_dict``
-    work unchanged (views, in-place copies).
 
-    Returns:
-        The flat parameter, in ``model.parameters()`` order.
+def flatten_parameters(model: nn.Module) -> Tensor:
+    """A copy of ``model``'s parameters as one flat vector (``parameters()`` order).
+
+    Shapes:
+        output: (P,)
     """
-    params = list(model.parameters())
-    flat = nn.Parameter(torch.cat([p.detach().reshape(-1) for p in params]))
-    flat.grad = torch.zeros_like(flat)
-    offset = 0
-    for p in params:
-        n = p.numel()
-        p.data = flat.data[offset:offset + n].view_as(p)
-        p.grad = flat.grad[offset:offset + n].view_as(p)
-        offset += n
-    return flat
+    return torch.cat([p.detach().reshape(-1) for p in model.parameters()])
+
+
+@torch.no_grad()
+def unflatten(model: nn.Module, flat: Tensor) -> nn.Module:
+    """Copy a flat vector into ``model``'s parameters (in place); returns ``model``.
+
+    Raises:
+        ValueError: ``flat`` does not hold exactly the model's parameters.
+    """
+    layout = parameter_layout(model)
+    if flat.shape != (layout.size,):
+        raise ValueError(f"unflatten: need a flat vector of {layout.size}, got {tuple(flat.shape)}")
+    for p, v in zip(model.parameters(), layout.views(flat).values(), strict=True):
+        p.copy_(v)
+    return model
+
+
+def adam_update(
+    param: Tensor, exp_avg: Tensor, exp_avg_sq: Tensor, grad: Tensor, step_size: Tensor,
+    bc2_sqrt: Tensor, betas: tuple[float, float], eps: float,
+) -> tuple[Tensor, Tensor, Tensor]:
+    """``torch.optim.Adam``'s single-tensor update, out of place: (param, exp_avg, exp_avg_sq).
+
+    The same ATen kernels in the same order as ``torch.optim.Adam(foreach=False)``
+    (``lerp``, ``mul`` + ``addcmul``, ``sqrt``/``div``/``add``, and
+    ``param - step_size * exp_avg / denom``, which is how ``addcdiv`` rounds),
+    so an eager step is bit-identical to torch's. Out of place so that it can
+    run under ``torch.func`` transforms; the caller writes the results back.
+    The step count lives with the caller, which passes ``step_size = lr /
+    (1 - beta1^t)`` and ``bc2_sqrt = sqrt(1 - beta2^t)`` as 0-d tensors (inside
+    a compiled graph a new step count then never triggers a recompilation).
+
+    Shapes:
+        param, exp_avg, exp_avg_sq, grad: (P,) alike; step_size, bc2_sqrt: ()
+    """
+    beta1, beta2 = betas
+    exp_avg = exp_avg.lerp(grad, 1 - beta1)
+    exp_avg_sq = (exp_avg_sq * beta2).addcmul(grad, grad, value=1 - beta2)
+    denom = (exp_avg_sq.sqrt() / bc2_sqrt).add(eps)
+    return param - step_size * exp_avg / denom, exp_avg, exp_avg_sq
 
 
 class FlatAdam:
-    """Adam on one flat parameter tensor, the exact update of ``torch.optim.Adam``.
-
-    Same arithmetic, in the same order, as PyTorch's single-tensor Adam
-    (no weight decay, no amsgrad), without the optimizer wrapper's per-call
-    overhead (``tests/test_train.py`` checks bit-equality with torch's).
+    """Adam on one parameter tensor, the exact update of ``torch.optim.Adam``.
 
     Args:
-        param: The flat parameter (its ``.grad`` is read).
+        param: The parameter (its ``.grad`` is read by :meth:`step`).
         lr: Learning rate.
         betas: (beta1, beta2).
         eps: Denominator epsilon.
@@ -93,222 +150,15 @@ class FlatAdam:
         self.param.addcdiv_(self.exp_avg, denom, value=-step_size)
 
 
-def check_compiler() -> str:
-    """The C++ compiler torch inductor will use; raise a clear error when there is none.
+def clip_coefficient(grads: Sequence[Tensor], max_norm: float) -> Tensor:
+    """``clip_grad_norm_``'s factor ``min(1, max_norm / (|g| + 1e-6))`` over several tensors.
 
-    Raises:
-        RuntimeError: No C++ compiler (``$CXX``, ``c++``, ``g++``, ``clang++``) on PATH.
+    ``|g|`` is the 2-norm of the per-tensor 2-norms, as ``clip_grad_norm_``
+    computes it for a list of parameters.
+
+    Shapes:
+        grads: tensors of any shapes -> ()
     """
-    import os
-    import shutil
-
-    for name in (os.environ.get("CXX"), "c++", "g++", "clang++"):
-        if name and shutil.which(name):
-            return str(shutil.which(name))
-    raise RuntimeError(
-        "train.compile: true needs a C++ compiler for torch inductor, and none of $CXX, c++, "
-        "g++, clang++ is on PATH; install one (e.g. apt install g++) or set train.compile: false"
-    )
-
-
-def _clip_coef(grad: Tensor, max_norm: float) -> Tensor:
-    """``torch.nn.utils.clip_grad_norm_``'s factor for one tensor: min(1, c / (|g| + 1e-6))."""
-    total = torch.linalg.vector_norm(grad)
+    norms = torch.stack([torch.linalg.vector_norm(g) for g in grads])
+    total = torch.linalg.vector_norm(norms)
     return torch.clamp(max_norm / (total + 1e-6), max=1.0)
-
-
-class _ShapeCompiled:
-    """A tensor function compiled by inductor once per input signature, without dynamo.
-
-    ``torch.compile`` puts a dynamo frame with guards in front of every call
-    (~60-150 us here, a third of the whole learning step at the paper's
-    sizes). These functions are pure tensor code whose only varying inputs
-    are tensors, so each new signature (shapes, dtypes, which inputs are
-    None) is traced once with ``make_fx`` into an FX graph (on fake tensors,
-    so tracing computes and mutates nothing) and handed to
-    ``torch._inductor.compile``; calls
-    then go straight to the compiled graph. In-place updates of inputs (Adam)
-    are applied by the compiled graph as in eager.
-
-    Args:
-        fn: ``fn(*tensors_or_None) -> tensor(s)``; no Python scalars.
-        name: For the log line of each compilation.
-    """
-
-    def __init__(self, fn, name: str):
-        self.fn, self.name = fn, name
-        self.cache: dict[tuple, object] = {}
-
-    @staticmethod
-    def _signature(args: tuple) -> tuple:
-        return tuple(None if a is None else (tuple(a.shape), a.dtype) for a in args)
-
-    def __call__(self, *args):
-        key = self._signature(args)
-        compiled = self.cache.get(key)
-        if compiled is None:
-            compiled = self._compile(key, args)
-        return compiled(*[a for a in args if a is not None])
-
-    def _compile(self, key: tuple, args: tuple):
-        import time
-
-        from torch._inductor import compile as inductor_compile
-        from torch.fx.experimental.proxy_tensor import make_fx
-
-        start = time.perf_counter()
-        present = [i for i, a in enumerate(args) if a is not None]
-
-        def bound(*tensors):
-            full = [None] * len(args)
-            for i, t in zip(present, tensors, strict=True):
-                full[i] = t
-            return self.fn(*full)
-
-        from torch._subclasses.fake_tensor import FakeTensorMode
-        from torch.fx.experimental.symbolic_shapes import ShapeEnv
-
-        # fake inputs with a (static) shape env: as dynamo hands them to inductor, which
-        # then uses its on-disk FX graph cache (a later job skips the C++ compile)
-        fake_mode = FakeTensorMode(shape_env=ShapeEnv())
-        fakes = [fake_mode.from_tensor(args[i], static_shapes=True) for i in present]
-        import torch._inductor.config as inductor_config
-
-        with torch.no_grad(), inductor_config.patch(compile_threads=1):  # a job owns 1 core
-            with fake_mode:
-                graph = make_fx(bound)(*fakes)
-            compiled = inductor_compile(graph, fakes)
-        self.cache[key] = compiled
-        log.info("compiled %s for %s in %.1f s", self.name,
-                 [k[0] for k in key if k is not None], time.perf_counter() - start)
-        return compiled
-
-
-class FusedGATUpdate:
-    """One whole DGQL gradient step of a GAT graph Q-network, as one tensor function.
-
-    ``loss = update(obs, nbr, actions, y, uniforms)`` builds the layer's
-    gather/scatter indices from the neighbour indices, turns the dropout
-    uniforms into masks, computes the TD loss and its gradients by hand
-    (:class:`~swarmscale.dense.GATTDStep`), clips them (when ``grad_clip`` is
-    set, as ``clip_grad_norm_``) and applies Adam to the flat parameter in
-    place. The weights are read from the flat vector inside the function, not
-    from the modules, so a compiled graph sees every alias of what it writes.
-    Eager, it is bit-identical to ``GATTDStep`` + ``clip_grad_norm_`` +
-    :class:`FlatAdam` (tested).
-
-    Args:
-        model: The online network (aggregator ``gat``, parameters flattened by
-            :func:`flatten_parameters` into ``flat``).
-        flat: The flat parameter.
-        adam: The optimiser state of ``flat``.
-        grad_clip: Gradient-norm clip, or None.
-        compile: Compile the update and the forward with inductor
-            (:class:`_ShapeCompiled`: one graph per input shape).
-    """
-
-    def __init__(self, model: nn.Module, flat: nn.Parameter, adam: FlatAdam,
-                 grad_clip: float | None = None, compile: bool = False):
-        self.step_fn = GATTDStep(model)
-        self.model = model
-        self.flat, self.adam, self.grad_clip = flat, adam, grad_clip
-        self.shapes = [tuple(p.shape) for p in self.step_fn.params]
-        self.numels = [p.numel() for p in self.step_fn.params]
-        if sum(self.numels) != flat.numel():
-            raise ValueError("FusedGATUpdate: flat does not hold exactly the model's parameters")
-        self.p_drop = float(model.dropout.p)
-        self._update = self._update_eager
-        self._q = self._q_eager
-        if compile:
-            check_compiler()
-            self._update = _ShapeCompiled(self._update_eager, "gradient step")
-            self._q = _ShapeCompiled(self._q_eager, "Q forward")
-
-    def block_uniforms(self, count: int, b: int, n: int) -> list[Tensor] | None:
-        """Dropout uniforms of ``count`` steps, one draw per layer (global RNG).
-
-        Step ``c`` of layer ``l`` keeps unit ``u`` where ``uniforms[l][c, u] >= p``
-        (the update turns them into inverted-dropout masks).
-
-        Returns:
-            One (count, B * N, hidden) tensor per layer, or None when dropout
-            is inactive.
-        """
-        if not self.model.training or self.p_drop == 0:
-            return None
-        return [torch.rand(count, b * n, conv.out_channels) for conv in self.step_fn.convs]
-
-    def _views(self, flat: Tensor) -> list[Tensor]:
-        return [t.view(s) for t, s in zip(flat.split(self.numels), self.shapes, strict=True)]
-
-    def _index(self, nbr: Tensor) -> tuple[Tensor, Tensor]:
-        return self.step_fn.indices(nbr.long().unsqueeze(0))[0]
-
-    def _update_eager(
-        self, flat: Tensor, exp_avg: Tensor, exp_avg_sq: Tensor, step_size: Tensor,
-        bc2_sqrt: Tensor, obs: Tensor, nbr: Tensor, actions: Tensor, target: Tensor,
-        *uniforms: Tensor,
-    ) -> Tensor:
-        beta1, beta2 = self.adam.betas
-        masks = None
-        if uniforms and uniforms[0] is not None:
-            keep = 1 - self.p_drop
-            masks = [(u >= self.p_drop).to(obs.dtype).div_(keep) for u in uniforms]
-        loss, grads = self.step_fn._grads(self._views(flat), obs, self._index(nbr),
-                                          actions.long(), target, masks)
-        grad = torch.cat([g.reshape(-1) for g in grads])
-        if self.grad_clip is not None:
-            grad = grad * _clip_coef(grad, self.grad_clip)
-        exp_avg.lerp_(grad, 1 - beta1)
-        exp_avg_sq.mul_(beta2).addcmul_(grad, grad, value=1 - beta2)
-        denom = (exp_avg_sq.sqrt() / bc2_sqrt).add_(self.adam.eps)
-        flat.sub_(step_size * exp_avg / denom)
-        return loss
-
-    @torch.no_grad()
-    def __call__(
-        self, obs: Tensor, nbr: Tensor, actions: Tensor, target: Tensor,
-        uniforms: list[Tensor] | None = None,
-    ) -> Tensor:
-        """One gradient step; returns the (pre-update) TD loss.
-
-        Args:
-            obs: Observations of the batch.
-            nbr: Neighbour indices within each swarm (any integer dtype).
-            actions: Taken actions.
-            target: TD targets y.
-            uniforms: This step's dropout uniforms, one (B * N, hidden) per
-                layer (a slice of :meth:`block_uniforms`); drawn here when
-                None and dropout is active.
-
-        Shapes:
-            obs: (B, N, n_obs); nbr: (B, N, kk); actions, target: (B, N) -> ()
-        """
-        b, n, _ = obs.shape
-        if uniforms is None:
-            drawn = self.block_uniforms(1, b, n)
-            uniforms = None if drawn is None else [u[0] for u in drawn]
-        step_size, bc2_sqrt = self.adam.scalars()
-        return self._update(
-            self.flat.data, self.adam.exp_avg, self.adam.exp_avg_sq,
-            torch.tensor(step_size), torch.tensor(bc2_sqrt), obs, nbr, actions, target,
-            *(uniforms if uniforms is not None else (None,)),
-        )
-
-    def _q_eager(self, flat: Tensor, obs: Tensor, nbr: Tensor) -> Tensor:
-        return self.step_fn.q_values(self._views(flat), obs, self._index(nbr))
-
-    @torch.no_grad()
-    def q_values(self, flat: Tensor, obs: Tensor, nbr: Tensor) -> Tensor:
-        """Q-values (no dropout) of the network whose flat parameters are ``flat``.
-
-        Args:
-            flat: Flat parameters of this architecture (the online, target or
-                validation network), in ``parameters()`` order.
-            obs: Observations.
-            nbr: Neighbour indices (any integer dtype).
-
-        Shapes:
-            obs: (B, N, n_obs); nbr: (B, N, kk) -> (B, N, n_actions)
-        """
-        return self._q(flat, obs, nbr)

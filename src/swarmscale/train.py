@@ -1,8 +1,8 @@
-"""DGQL training (Algorithm 1) at the paper's settings (Table 2).
+"""DGQL training (Algorithm 1) at the paper's settings (Table 2), several seeds at once.
 
-The loop, as the algorithm reads::
+The loop, as the algorithm reads (for every seed s of the job, side by side)::
 
-    seed everything (one place: _seed_everything)
+    seed s's streams (one place: SeedStreams)
     for each batch of B = num_envs episodes e..e+B-1 (collected together):
         o, G <- reset(train seeds of e..e+B-1); kNN graph of the positions
         for t = 1..T:
@@ -38,24 +38,33 @@ Choices the paper leaves open (see also docs/DEVIATIONS.md):
 * Dropout is active in the online network's loss only; acting, validation and
   the target use eval mode.
 
-Speed (issue 3): the learning step uses :mod:`swarmscale.dense` (gathers over
-stored neighbour indices instead of PyG scatters), the replay stores the
-graphs as neighbour indices, the target values of all gradient steps of one
-collected step are computed in one batched forward (the target network is
-constant between syncs), and Adam runs on one flat parameter tensor. For GAT
-networks the whole gradient step is one function
-(:class:`swarmscale.optim.FusedGATUpdate`), compiled by inductor with
-``train.compile`` together with the target and acting forwards; VMAS's world
-is stepped without the per-agent wrapper work (:class:`ForceSwarmEnv`).
+**Several seeds, one process.** A :class:`Trainer` trains the seeds of one
+(task, variant) together: their networks and Adam states are rows of one
+:class:`~swarmscale.step.SeedLearner` (``vmap`` over seeds), their
+environments share one VMAS batch (seed-major: seed ``s`` owns environments
+``s * E .. (s + 1) * E - 1``), their replays one :class:`ReplayBuffer` with a
+seed axis. Every random stream is the seed's own (:class:`SeedStreams`), and
+every schedule (gradient steps, target syncs, validations) is the same for
+all seeds, so a seed's run does not depend on which seeds share the job.
+Scale-aware training (``n_agents_range``) draws N per seed and episode batch,
+so its seeds cannot share a VMAS batch: it trains one seed per Trainer.
+
+Speed: the learning step is the generic fused step of :mod:`swarmscale.step`
+(dense k-NN forms, ``torch.func`` gradients, clipping and Adam, compiled by
+inductor with ``train.compile``, as are the target and acting forwards), the
+replay stores the graphs as neighbour indices, the target values of all
+gradient steps of one collected step are computed in one batched forward (the
+target network is constant between syncs), and VMAS's world is stepped
+without the per-agent wrapper work (:class:`ForceSwarmEnv`).
 """
 
 from __future__ import annotations
 
-import copy
 import logging
 import math
 import sys
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -63,21 +72,24 @@ from typing import Any
 import numpy as np
 import pandas as pd
 import torch
-import torch.nn.functional as F
 from torch import Tensor
 
 from swarmscale.checkpoint import save_policy
 from swarmscale.config import RunConfig
-from swarmscale.dense import GATTDStep, dense_q
 from swarmscale.env import SwarmEnv
-from swarmscale.graph import knn_neighbours, neighbours_to_edge_index
+from swarmscale.graph import knn_neighbours
 from swarmscale.io import provenance, write_parquet
 from swarmscale.model import GraphQNetwork
-from swarmscale.optim import FlatAdam, FusedGATUpdate, flatten_parameters
 from swarmscale.replay import ReplayBatch, ReplayBuffer
+from swarmscale.step import SeedLearner, init_parameters, td_loss
 from swarmscale.tasks import ACTION_FORCES, SwarmScenario, goal_distance
 
 log = logging.getLogger(__name__)
+
+__all__ = [
+    "CURVE_COLUMNS", "ForceSwarmEnv", "SeedStreams", "TrainResult", "Trainer", "curve_frame",
+    "td_loss", "td_target", "train", "train_episode_seed", "train_seeds",
+]
 
 TRAIN_SEED_BASE = 10_000_000
 """Training episode seeds start here (validation: 900_000 + v; evaluation: 1_000_000 + ...)."""
@@ -164,33 +176,37 @@ def td_target(rewards: Tensor, next_q: Tensor, gamma: float) -> Tensor:
     return rewards + gamma * next_q.amax(dim=-1)
 
 
-def td_loss(q: Tensor, actions: Tensor, target: Tensor) -> Tensor:
-    """Mean over batch and agents of ``(Q_i[a_i] - y_i)^2``.
+@dataclass
+class SeedStreams:
+    """Every random stream of one training seed: the one place where training is seeded.
 
-    Shapes:
-        q: (batch, N, n_actions); actions: (batch, N) int64; target: (batch, N) -> ()
+    Network initialisation comes from the global generator forked and seeded
+    with the seed (:func:`swarmscale.step.init_parameters`); start states come
+    from per-episode seeds (:func:`train_episode_seed`). Each stream below is
+    a ``torch.Generator`` of its own, so no draw of one seed moves another's.
+
+    Args:
+        seed: The training seed.
     """
-    q_a = q.gather(-1, actions.unsqueeze(-1)).squeeze(-1)
-    return F.mse_loss(q_a, target)
 
+    seed: int
+    explore: torch.Generator = field(init=False)
+    """Epsilon draws, random actions and swarm-size draws."""
+    replay: torch.Generator = field(init=False)
+    """Minibatch sampling."""
+    dropout: torch.Generator = field(init=False)
+    """Dropout uniforms of the online network's loss."""
 
-def _seed_everything(seed: int) -> tuple[torch.Generator, torch.Generator]:
-    """The one place where training randomness is seeded.
-
-    ``torch.manual_seed`` drives network initialisation and dropout; the
-    exploration generator drives epsilon draws, random actions and swarm-size
-    draws; the replay generator drives minibatch sampling. Start states come
-    from per-episode seeds (:func:`train_episode_seed`).
-    """
-    torch.manual_seed(seed)
-    explore = torch.Generator().manual_seed(2 * seed + 1)
-    replay = torch.Generator().manual_seed(2 * seed + 2)
-    return explore, replay
+    def __post_init__(self) -> None:
+        s = int(self.seed)
+        self.explore = torch.Generator().manual_seed(2 * s + 1)
+        self.replay = torch.Generator().manual_seed(2 * s + 2)
+        self.dropout = torch.Generator().manual_seed(2**40 + s)  # disjoint from the two above
 
 
 @dataclass
 class TrainResult:
-    """What a training run returns besides its files."""
+    """What a training run of one seed returns besides its files."""
 
     rows: list[dict[str, Any]] = field(default_factory=list)
     best_state: dict[str, Tensor] | None = None
@@ -199,48 +215,62 @@ class TrainResult:
     validations: list[dict[str, float]] = field(default_factory=list)
 
 
+def _check_stackable(runs: Sequence[RunConfig]) -> None:
+    if not runs:
+        raise ValueError("runs: need at least one seed to train")
+    first = runs[0]
+    for r in runs[1:]:
+        if (r.task, r.model, r.train, r.variant) != (first.task, first.model, first.train,
+                                                       first.variant):
+            raise ValueError(
+                f"runs: seeds trained together must share task, variant and config; seed "
+                f"{r.seed} differs from seed {first.seed}"
+            )
+    seeds = [r.seed for r in runs]
+    if len(set(seeds)) != len(seeds):
+        raise ValueError(f"runs: duplicate seeds {seeds}")
+    if len(runs) > 1 and first.train.n_agents_range is not None:
+        raise ValueError(
+            "runs: scale-aware training (n_agents_range) draws N per seed, so its seeds "
+            "cannot share a VMAS batch; train one seed per Trainer"
+        )
+
+
 class Trainer:
-    """DGQL learner and collector for one :class:`RunConfig`.
+    """DGQL learner and collector for the seeds of one (task, variant).
 
     Args:
-        run: The resolved job config.
+        runs: The resolved job configs, one per seed, equal but for the seed
+            (a single run is a one-seed job).
     """
 
-    def __init__(self, run: RunConfig):
-        self.run = run
-        self.cfg = run.train
-        self.mcfg = run.model
-        self.explore_gen, self.replay_gen = _seed_everything(run.seed)
-        self.online = GraphQNetwork(self.mcfg)
-        self.target = copy.deepcopy(self.online).eval()
-        for p in self.target.parameters():
-            p.requires_grad_(False)
-        self.val_net = copy.deepcopy(self.target)
-        self.flat = flatten_parameters(self.online)
-        # target and validation weights as flat vectors too (the fused forwards read them)
-        self._flats = {id(net): flatten_parameters(net) for net in (self.target, self.val_net)}
-        self._flats[id(self.online)] = self.flat
-        self.optimizer = FlatAdam(self.flat, lr=self.cfg.lr)
-        total = self.cfg.episodes * run.task.max_steps
-        self.replay = ReplayBuffer(self.cfg.buffer_capacity, self.mcfg.n_obs, reserve=total)
-        self._online_modules = list(self.online.modules())
-        self.q_fn = dense_q if self.cfg.backend == "dense" else _pyg_q
-        self.fused = None
-        if self.cfg.backend == "dense" and GATTDStep.supports(self.online):
-            # loss, hand-derived gradients, clipping and Adam in one function; compiled on demand
-            self.fused = FusedGATUpdate(self.online, self.flat, self.optimizer,
-                                        grad_clip=self.cfg.grad_clip, compile=self.cfg.compile)
-            if self.cfg.compile:
-                self.q_fn = self._fused_q
-        elif self.cfg.compile:
-            log.info("train.compile applies to the GAT fast path; %s/%s runs eager",
-                     self.mcfg.aggregator, self.cfg.backend)
+    def __init__(self, runs: RunConfig | Sequence[RunConfig]):
+        runs = [runs] if isinstance(runs, RunConfig) else list(runs)
+        _check_stackable(runs)
+        self.runs = runs
+        self.run = runs[0]
+        self.cfg = self.run.train
+        self.model_cfg = self.run.model
+        self.seeds = [int(r.seed) for r in runs]
+        self.streams = [SeedStreams(s) for s in self.seeds]
+        net = GraphQNetwork(self.model_cfg)
+        init = torch.stack([init_parameters(net, s) for s in self.seeds])
+        self.learner = SeedLearner(net, init, lr=self.cfg.lr, grad_clip=self.cfg.grad_clip,
+                                   compile=self.cfg.compile, backend=self.cfg.backend)
+        total = self.cfg.episodes * self.run.task.max_steps
+        self.replay = ReplayBuffer(self.cfg.buffer_capacity, self.model_cfg.n_obs, reserve=total,
+                                   seeds=len(self.seeds))
         self.grad_steps = 0
         self.env_steps = 0
         self._envs: dict[tuple[int, int], SwarmEnv] = {}
-        self.goal = torch.tensor(run.task.goal)
+        self.goal = torch.tensor(self.run.task.goal)
 
     # ------------------------------------------------------------------ helpers
+    @property
+    def num_seeds(self) -> int:
+        """Seeds S trained by this job."""
+        return len(self.seeds)
+
     def _env(self, n: int, num: int) -> SwarmEnv:
         key = (n, num)
         if key not in self._envs:
@@ -251,212 +281,208 @@ class Trainer:
         if self.cfg.n_agents_range is None:
             return self.cfg.n_agents
         lo, hi = self.cfg.n_agents_range
-        return int(torch.randint(lo, hi + 1, (1,), generator=self.explore_gen))
+        return int(torch.randint(lo, hi + 1, (1,), generator=self.streams[0].explore))
 
     def _validation_seeds(self) -> list[int]:
         return [self.cfg.validation_seed + v for v in range(self.cfg.validation_episodes)]
 
     def _explore(self, greedy: Tensor, eps: Tensor) -> Tensor:
-        """Epsilon-greedy actions; eps is per environment.
+        """Epsilon-greedy actions of every seed (each from its own generator); eps per episode.
 
         Shapes:
-            greedy: (B, N) int64; eps: (B,) -> (B, N) int64
+            greedy: (S, B, N) int64; eps: (B,) -> (S, B, N) int64
         """
-        b, n = greedy.shape
+        _, b, n = greedy.shape
         shape = (b, n) if self.cfg.exploration == "per_agent" else (b, 1)
-        explore = torch.rand(shape, generator=self.explore_gen) < eps.unsqueeze(-1)
-        random = torch.randint(self.mcfg.n_actions, (b, n), generator=self.explore_gen)
-        return torch.where(explore.expand(b, n), random, greedy)
+        out = []
+        for stream, g in zip(self.streams, greedy, strict=True):
+            explore = torch.rand(shape, generator=stream.explore) < eps.unsqueeze(-1)
+            random = torch.randint(self.model_cfg.n_actions, (b, n), generator=stream.explore)
+            out.append(torch.where(explore.expand(b, n), random, g))
+        return torch.stack(out)
 
-    def _online_mode(self, training: bool) -> None:
-        """``online.train(training)`` without the recursive call (it runs every env step)."""
-        for module in self._online_modules:
-            module.training = training
+    def _greedy(self, flat: Tensor, obs: Tensor, nbr: Tensor, where: str) -> Tensor:
+        """Greedy actions of every seed's network ``flat``; raises on non-finite Q-values.
 
-    def _fused_q(self, net: GraphQNetwork, obs: Tensor, nbr: Tensor) -> Tensor:
-        """Q-values through the compiled fused forward, from ``net``'s flat weights."""
-        assert self.fused is not None
-        return self.fused.q_values(self._flats[id(net)].data, obs, nbr)
-
-    def _sync_target(self) -> None:
-        self.target.load_state_dict(self.online.state_dict())
+        Shapes:
+            obs: (S, B, N, n_obs); nbr: (S, B, N, kk) -> (S, B, N)
+        """
+        q = self.learner.q_values(flat, obs, nbr)
+        if not bool(torch.isfinite(q).all()):
+            bad = int((~torch.isfinite(q)).flatten(1).any(1).nonzero()[0, 0])
+            raise FloatingPointError(
+                f"non-finite Q-values while acting ({where}, seed {self.seeds[bad]})")
+        return q.argmax(dim=-1)
 
     # ------------------------------------------------------------------ learning
-    def _gradient_step(
-        self, batch_obs: Tensor, nbr: Tensor, actions: Tensor, y: Tensor,
-        uniforms: list[Tensor] | None = None,
-    ) -> Tensor:
-        if self.fused is not None:  # hand-derived gradients, equal to autograd's (tested)
-            return self.fused(batch_obs, nbr, actions, y, uniforms)
-        q = self.q_fn(self.online, batch_obs, nbr)
-        loss = td_loss(q, actions, y)
-        self.flat.grad.zero_()
-        loss.backward()
-        if self.cfg.grad_clip is not None:
-            torch.nn.utils.clip_grad_norm_([self.flat], self.cfg.grad_clip)
-        self.optimizer.step()
-        return loss.detach()
-
     def learn(self, count: int) -> list[Tensor]:
-        """Take ``count`` gradient steps (once the buffer holds ``learning_starts``).
+        """Take ``count`` gradient steps per seed (once the buffer holds ``learning_starts``).
 
         Returns:
-            The detached loss of each step taken.
+            The detached loss of each step taken, each of shape (S,).
         """
         if count <= 0 or len(self.replay) < self.cfg.learning_starts:
             return []
         losses: list[Tensor] = []
-        self._online_mode(True)
         period = self.cfg.target_update
-        for batch in self.replay.sample_many(count, self.cfg.batch_size, self.replay_gen):
-            c = batch.obs.shape[0]
+        s_count = self.num_seeds
+        replay_gens = [st.replay for st in self.streams]
+        for batch in self.replay.sample_many(count, self.cfg.batch_size, replay_gens):
+            c, _, bs, n = batch.actions.shape
             j = 0
             while j < c:
                 seg = min(c - j, period - self.grad_steps % period)
-                part = _slice(batch, j, j + seg)
-                with torch.no_grad():  # target constant until the next sync
-                    n = part.n_agents
-                    next_q = self.q_fn(
-                        self.target, part.next_obs.reshape(-1, n, self.mcfg.n_obs),
-                        part.next_nbr.reshape(-1, n, part.next_nbr.shape[-1]),
-                    )
-                    y = td_target(part.rewards, next_q.view(*part.rewards.shape, -1),
-                                  self.cfg.gamma)
-                uniforms = None
-                if self.fused is not None:  # dropout draws of the whole segment at once
-                    uniforms = self.fused.block_uniforms(seg, *part.obs.shape[1:3])
+                part = _slice(batch, j, j + seg)  # (seg, S, bs, ...)
+                # target constant until the next sync: one forward for the whole segment
+                next_obs = part.next_obs.transpose(0, 1).reshape(s_count, seg * bs, n, -1)
+                next_nbr = part.next_nbr.transpose(0, 1).reshape(s_count, seg * bs, n, -1)
+                next_q = self.learner.q_values(self.learner.target, next_obs, next_nbr)
+                y = td_target(part.rewards, next_q.view(s_count, seg, bs, n, -1).transpose(0, 1),
+                              self.cfg.gamma)
+                uniforms = self.learner.draw_uniforms(seg, bs, n,
+                                                      [st.dropout for st in self.streams])
                 for s in range(seg):
-                    losses.append(self._gradient_step(
+                    losses.append(self.learner.step(
                         part.obs[s], part.nbr[s], part.actions[s], y[s],
                         None if uniforms is None else [u[s] for u in uniforms]))
                 self.grad_steps += seg
                 if self.grad_steps % period == 0:
-                    self._sync_target()
+                    self.learner.sync_target()
                 j += seg
         return losses
 
     # ------------------------------------------------------------------ collection
     @torch.no_grad()
-    def _greedy(self, net: GraphQNetwork, obs: Tensor, nbr: Tensor, where: str) -> Tensor:
-        q = self.q_fn(net, obs, nbr)
-        if not bool(torch.isfinite(q).all()):
-            raise FloatingPointError(f"non-finite Q-values while acting ({where})")
-        return q.argmax(dim=-1)
-
     def collect(
         self, n: int, episodes: list[int], validate: bool
-    ) -> tuple[Tensor, list[Tensor], tuple[float, float] | None]:
-        """Collect one batch of training episodes, learning after every step.
+    ) -> tuple[Tensor, list[Tensor], tuple[Tensor, Tensor] | None]:
+        """Collect one batch of training episodes of every seed, learning after every step.
 
         Args:
             n: Swarm size.
             episodes: Episode indices collected together.
             validate: Also run the validation episodes with the frozen
-                ``val_net`` in the same VMAS batch.
+                networks in the same VMAS batch.
 
         Returns:
-            (collective return per episode (B,), losses, (val_return, val_distance) or None)
+            (collective return per seed and episode (S, B), losses (each (S,)),
+            (val_return (S,), val_distance (S,)) or None)
         """
-        cfg, k = self.cfg, self.mcfg.k
+        cfg, k, s_count = self.cfg, self.model_cfg.k, self.num_seeds
         nb = len(episodes)
         val_seeds = self._validation_seeds() if validate else []
         nv = len(val_seeds)
-        env = self._env(n, nb + nv)
-        seeds = [train_episode_seed(self.run.seed, e) for e in episodes] + val_seeds
-        obs = env.reset(seeds)
-        nbr = knn_neighbours(obs[..., :2], k)
+        per = nb + nv
+        env = self._env(n, s_count * per)
+        seeds = [x for seed in self.seeds
+                 for x in [train_episode_seed(seed, e) for e in episodes] + val_seeds]
+        obs = env.reset(seeds).view(s_count, per, n, -1)
+        nbr = knn_neighbours(obs[..., :2].reshape(-1, n, 2), k).view(s_count, per, n, -1)
         eps = torch.tensor([cfg.epsilon(e) for e in episodes])
-        returns = torch.zeros(nb)
-        val_ret = torch.zeros(nv)
+        returns = torch.zeros(s_count, nb)
+        val_ret = torch.zeros(s_count, nv)
         losses: list[Tensor] = []
         where = f"episodes {episodes[0]}..{episodes[-1]}"
-        self._online_mode(False)
         for t in range(self.run.task.max_steps):
-            greedy = self._greedy(self.online, obs[:nb], nbr[:nb], f"{where}, step {t}")
+            greedy = self._greedy(self.learner.online, obs[:, :nb], nbr[:, :nb],
+                                  f"{where}, step {t}")
             actions = self._explore(greedy, eps)
             if nv:
-                v_act = self._greedy(self.val_net, obs[nb:], nbr[nb:], f"validation, step {t}")
-                actions = torch.cat([actions, v_act])
-            next_obs, reward = env.step(actions)
-            next_nbr = knn_neighbours(next_obs[..., :2], k)
-            r_tr = reward[:nb]
+                v_act = self._greedy(self.learner.frozen, obs[:, nb:], nbr[:, nb:],
+                                     f"validation, step {t}")
+                actions = torch.cat([actions, v_act], dim=1)
+            next_obs, reward = env.step(actions.reshape(s_count * per, n))
+            next_obs, reward = next_obs.view(s_count, per, n, -1), reward.view(s_count, per, n)
+            next_nbr = knn_neighbours(next_obs[..., :2].reshape(-1, n, 2), k).view(
+                s_count, per, n, -1)
+            r_tr = reward[:, :nb]
             learn_r = r_tr if cfg.reward == "individual" else r_tr.sum(-1, keepdim=True).expand(
-                nb, n)
-            self.replay.add(obs[:nb], actions[:nb], learn_r, next_obs[:nb], nbr[:nb],
-                            next_nbr[:nb])
+                s_count, nb, n)
+            self.replay.add(obs[:, :nb], actions[:, :nb], learn_r, next_obs[:, :nb],
+                            nbr[:, :nb], next_nbr[:, :nb])
             self.env_steps += nb
             returns += r_tr.sum(-1)
             if nv:
-                val_ret += reward[nb:].sum(-1)
+                val_ret += reward[:, nb:].sum(-1)
             step_losses = self.learn(nb * cfg.updates_per_step)
             if step_losses:
-                chunk = torch.stack(step_losses)
-                if not bool(torch.isfinite(chunk).all()):
-                    bad = int((~torch.isfinite(chunk)).nonzero()[0, 0])
+                chunk = torch.stack(step_losses)  # (steps, S)
+                finite = torch.isfinite(chunk)
+                if not bool(finite.all()):
+                    step, seed = (int(v) for v in (~finite).nonzero()[0])
                     raise FloatingPointError(
-                        f"non-finite TD loss at gradient step {self.grad_steps - len(chunk) + bad}"
-                        f" ({where}, env step {t})"
+                        f"non-finite TD loss at gradient step {self.grad_steps - len(chunk) + step}"
+                        f" of seed {self.seeds[seed]} ({where}, env step {t})"
                     )
                 losses.append(chunk)
-                self._online_mode(False)
             obs, nbr = next_obs, next_nbr
         val = None
         if nv:
-            dist = goal_distance(obs[nb:, :, :2], self.goal).mean()
-            val = (float(val_ret.mean()), float(dist))
+            dist = goal_distance(obs[:, nb:, :, :2], self.goal).mean(dim=(1, 2))
+            val = (val_ret.mean(dim=1), dist)
         return returns, losses, val
 
     @torch.no_grad()
-    def validate_alone(self) -> tuple[float, float]:
-        """Greedy validation of ``val_net`` on its own VMAS batch.
+    def validate_alone(self) -> tuple[Tensor, Tensor]:
+        """Greedy validation of every seed's frozen network on its own VMAS batch.
 
         Returns:
-            (mean collective return, mean terminal goal distance) over the validation episodes.
+            (mean collective return (S,), mean terminal goal distance (S,)) over
+            the validation episodes.
         """
-        n = self.cfg.n_agents
+        n, s_count = self.cfg.n_agents, self.num_seeds
         seeds = self._validation_seeds()
-        env = self._env(n, len(seeds))
-        obs = env.reset(seeds)
-        ret = torch.zeros(len(seeds))
+        v = len(seeds)
+        env = self._env(n, s_count * v)
+        obs = env.reset(seeds * s_count).view(s_count, v, n, -1)
+        ret = torch.zeros(s_count, v)
         for t in range(self.run.task.max_steps):
-            nbr = knn_neighbours(obs[..., :2], self.mcfg.k)
-            obs, reward = env.step(self._greedy(self.val_net, obs, nbr, f"validation, step {t}"))
+            nbr = knn_neighbours(obs[..., :2].reshape(-1, n, 2), self.model_cfg.k).view(
+                s_count, v, n, -1)
+            act = self._greedy(self.learner.frozen, obs, nbr, f"validation, step {t}")
+            obs, reward = env.step(act.reshape(s_count * v, n))
+            obs, reward = obs.view(s_count, v, n, -1), reward.view(s_count, v, n)
             ret += reward.sum(-1)
-        dist = goal_distance(obs[..., :2], self.goal).mean()
-        return float(ret.mean()), float(dist)
+        dist = goal_distance(obs[..., :2], self.goal).mean(dim=(1, 2))
+        return ret.mean(dim=1), dist
 
     # ------------------------------------------------------------------ the run
-    def fit(self, progress: bool = False) -> TrainResult:
-        """Run all episodes; validate and keep the best weights.
+    def fit(self, progress: bool = False) -> list[TrainResult]:
+        """Run all episodes of every seed; validate and keep each seed's best weights.
 
         Args:
             progress: Show a tqdm bar (else log each validation).
+
+        Returns:
+            One :class:`TrainResult` per seed, in the order of the runs.
         """
         cfg = self.cfg
-        result = TrainResult()
-        ident = _identity(self.run)
+        results = [TrainResult() for _ in self.seeds]
+        idents = [_identity(r) for r in self.runs]
         start = time.perf_counter()
-        pending: int | None = None  # episode whose weights val_net holds, not yet validated
+        pending: int | None = None  # episode whose weights are frozen, not yet validated
         bar = None
         if progress:
             from tqdm import tqdm
 
             bar = tqdm(total=cfg.episodes, unit="ep", file=sys.stderr)
 
-        def record_validation(episode: int, val: tuple[float, float]) -> None:
-            ret, dist = val
-            result.validations.append({"episode": episode, "val_return": ret,
-                                       "val_distance": dist})
-            for row in result.rows:
-                if row["episode"] == episode:
-                    row["val_return"] = ret
-            if ret > result.best_val:
-                result.best_val, result.best_episode = ret, episode
-                result.best_state = {k: v.clone() for k, v in self.val_net.state_dict().items()}
-            msg = (f"validation after episode {episode}: return {ret:.1f}, terminal distance "
-                   f"{dist:.3f} m (best {result.best_val:.1f} @ {result.best_episode})")
+        def record_validation(episode: int, val: tuple[Tensor, Tensor]) -> None:
+            for i, result in enumerate(results):
+                ret, dist = float(val[0][i]), float(val[1][i])
+                result.validations.append({"episode": episode, "val_return": ret,
+                                           "val_distance": dist})
+                for row in result.rows:
+                    if row["episode"] == episode:
+                        row["val_return"] = ret
+                if ret > result.best_val:
+                    result.best_val, result.best_episode = ret, episode
+                    result.best_state = self.learner.state_dict(self.learner.frozen, i)
+            best = " ".join(f"{r.best_val:.1f}@{r.best_episode}" for r in results)
+            msg = (f"validation after episode {episode}: returns "
+                   f"{' '.join(f'{float(x):.1f}' for x in val[0])} (best per seed {best})")
             if bar is not None:
-                bar.set_postfix_str(f"val {ret:.0f} d {dist:.2f}")
+                bar.set_postfix_str(f"val {float(val[0].mean()):.0f}")
             else:
                 log.info(msg)
 
@@ -474,44 +500,36 @@ class Trainer:
                 assert val is not None and pending is not None
                 record_validation(pending, val)
                 pending = None
-            loss = float(torch.cat(losses).mean()) if losses else math.nan
+            loss = torch.cat(losses).mean(dim=0) if losses else torch.full(
+                (self.num_seeds,), math.nan)
             wall = time.perf_counter() - start
-            for j, e in enumerate(episodes):
-                result.rows.append({
-                    **ident, "episode": e, "collective_return": float(returns[j]),
-                    "td_loss": loss, "epsilon": cfg.epsilon(e),
-                    "env_steps": (e + 1) * self.run.task.max_steps,
-                    "grad_steps": self.grad_steps, "wall_seconds": wall,
-                    "val_return": math.nan,
-                })
+            for i, result in enumerate(results):
+                for j, e in enumerate(episodes):
+                    result.rows.append({
+                        **idents[i], "episode": e, "collective_return": float(returns[i, j]),
+                        "td_loss": float(loss[i]), "epsilon": cfg.epsilon(e),
+                        "env_steps": (e + 1) * self.run.task.max_steps,
+                        "grad_steps": self.grad_steps, "wall_seconds": wall,
+                        "val_return": math.nan,
+                    })
             episode += nb
             if bar is not None:
                 bar.update(nb)
             if episode // cfg.validate_every > (episode - nb) // cfg.validate_every or (
                 episode == cfg.episodes
             ):
-                self.val_net.load_state_dict(self.online.state_dict())
+                self.learner.freeze()
                 pending = episode - 1
         if pending is not None:
             record_validation(pending, self.validate_alone())
         if bar is not None:
             bar.close()
-        return result
+        return results
 
 
 def _slice(batch: ReplayBatch, a: int, b: int) -> ReplayBatch:
     return ReplayBatch(batch.obs[a:b], batch.actions[a:b], batch.rewards[a:b],
                        batch.next_obs[a:b], batch.nbr[a:b], batch.next_nbr[a:b])
-
-
-def _pyg_q(model: GraphQNetwork, obs: Tensor, nbr: Tensor) -> Tensor:
-    """Q-values through the PyG layers (backend ``pyg``).
-
-    Shapes:
-        obs: (B, N, n_obs); nbr: (B, N, kk) -> (B, N, n_actions)
-    """
-    b, n, d = obs.shape
-    return model(obs.reshape(b * n, d), neighbours_to_edge_index(nbr)).view(b, n, -1)
 
 
 def _identity(run: RunConfig) -> dict[str, Any]:
@@ -534,50 +552,85 @@ def curve_frame(rows: list[dict[str, Any]]) -> pd.DataFrame:
     return df
 
 
+def train_seeds(
+    runs: Sequence[RunConfig], policy_paths: Sequence[str | Path],
+    curve_paths: Sequence[str | Path], threads: int = 1, progress: bool | None = None,
+) -> list[dict[str, Any]]:
+    """Train the seeds of one (task, variant) together; write each seed's two files.
+
+    Scale-aware runs (``n_agents_range``) are trained one seed after the
+    other (their N draws cannot share a VMAS batch); every other variant as
+    one :class:`Trainer` of all seeds.
+
+    Args:
+        runs: The resolved configs, one per seed, equal but for the seed.
+        policy_paths: Destination of each seed's best checkpoint.
+        curve_paths: Destination of each seed's per-episode learning curve.
+        threads: torch intra-op threads (the rule's ``threads``).
+        progress: tqdm bar; default: only when stderr is a TTY.
+
+    Returns:
+        One summary per seed: best_episode, val_return, episodes, env_steps,
+        grad_steps, wall_seconds, validations (episode, val_return, val_distance).
+
+    Raises:
+        ValueError: Runs that cannot train together, or path lists of another length.
+        FloatingPointError: On a non-finite TD loss or Q-value (names where and the seed).
+    """
+    runs = list(runs)
+    if not (len(runs) == len(policy_paths) == len(curve_paths)):
+        raise ValueError(f"paths: {len(runs)} runs need as many policy and curve paths, got "
+                         f"{len(policy_paths)} and {len(curve_paths)}")
+    _check_stackable(runs[:1] if runs else runs)
+    for run in runs:
+        train_episode_seed(run.seed, run.train.episodes - 1)  # impossible seed range: fail now
+    if runs[0].train.n_agents_range is not None and len(runs) > 1:
+        return [summary for i in range(len(runs)) for summary in train_seeds(
+            runs[i:i + 1], policy_paths[i:i + 1], curve_paths[i:i + 1], threads, progress)]
+    _check_stackable(runs)
+    torch.set_num_threads(int(threads))
+    if progress is None:
+        progress = sys.stderr.isatty()
+    run = runs[0]
+    log.info("training %s/%s seeds %s (%s), config %s", run.task.name, run.variant,
+             [r.seed for r in runs], run.model.aggregator, run.hash)
+    start = time.perf_counter()
+    trainer = Trainer(runs)
+    results = trainer.fit(progress=progress)
+    wall = time.perf_counter() - start
+    summaries = []
+    for r, result, policy_path, curve_path in zip(runs, results, policy_paths, curve_paths,
+                                                   strict=True):
+        assert result.best_state is not None
+        best = GraphQNetwork(r.model)
+        best.load_state_dict(result.best_state)
+        extra = {"validations": result.validations, "wall_seconds": wall,
+                 "grad_steps": trainer.grad_steps, "env_steps": trainer.env_steps,
+                 "seeds_in_job": trainer.seeds}
+        save_policy(policy_path, best, r, result.best_episode, result.best_val, extra=extra)
+        write_parquet(curve_frame(result.rows), curve_path, provenance(r.to_dict()))
+        summaries.append({
+            "best_episode": result.best_episode, "val_return": result.best_val,
+            "episodes": r.train.episodes, "env_steps": trainer.env_steps,
+            "grad_steps": trainer.grad_steps, "wall_seconds": wall,
+            "validations": result.validations,
+        })
+        log.info("seed %d: best validation return %.1f after episode %d", r.seed,
+                 result.best_val, result.best_episode)
+    log.info("done in %.1f s", wall)
+    return summaries
+
+
 def train(
     run: RunConfig, policy_path: str | Path, curve_path: str | Path, threads: int = 1,
     progress: bool | None = None,
 ) -> dict[str, Any]:
     """Train one DGQL policy and write ``policy.pt`` (best by validation) and ``curve.parquet``.
 
-    Args:
-        run: The resolved (task, variant, seed) config.
-        policy_path: Destination of the best checkpoint.
-        curve_path: Destination of the per-episode learning curve.
-        threads: torch intra-op threads (the rule's ``threads``).
-        progress: tqdm bar; default: only when stderr is a TTY.
+    A one-seed :func:`train_seeds`; the seed's numbers are the same as inside
+    a job of several seeds.
 
     Returns:
-        A summary: best_episode, val_return, episodes, env_steps, grad_steps,
-        wall_seconds, validations (episode, val_return, val_distance).
-
-    Raises:
-        FloatingPointError: On a non-finite TD loss or Q-value (names where).
+        The summary of :func:`train_seeds`.
     """
-    torch.set_num_threads(int(threads))
-    if progress is None:
-        progress = sys.stderr.isatty()
-    seeds_needed = run.train.episodes
-    train_episode_seed(run.seed, seeds_needed - 1)  # fail early on an impossible seed range
-    log.info("training %s/%s seed %d (%s), config %s", run.task.name, run.variant, run.seed,
-             run.model.aggregator, run.hash)
-    start = time.perf_counter()
-    trainer = Trainer(run)
-    result = trainer.fit(progress=progress)
-    wall = time.perf_counter() - start
-    assert result.best_state is not None
-    best = GraphQNetwork(run.model)
-    best.load_state_dict(result.best_state)
-    summary = {
-        "best_episode": result.best_episode, "val_return": result.best_val,
-        "episodes": run.train.episodes, "env_steps": trainer.env_steps,
-        "grad_steps": trainer.grad_steps, "wall_seconds": wall,
-        "validations": result.validations,
-    }
-    save_policy(policy_path, best, run, result.best_episode, result.best_val,
-                extra={"validations": result.validations, "wall_seconds": wall,
-                       "grad_steps": trainer.grad_steps, "env_steps": trainer.env_steps})
-    write_parquet(curve_frame(result.rows), curve_path, provenance(run.to_dict()))
-    log.info("done in %.1f s: best validation return %.1f after episode %d", wall,
-             result.best_val, result.best_episode)
-    return summary
+    return train_seeds([run], [policy_path], [curve_path], threads, progress)[0]
