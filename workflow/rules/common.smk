@@ -15,7 +15,7 @@ try:
 except ConfigError as err:
     raise ValueError(f"config: {err}") from None
 if config["train"]["compile"]:
-    from swarmscale.optim import check_compiler
+    from swarmscale.inductor import check_compiler  # no torch import at parse time
 
     check_compiler()  # a missing C++ compiler fails here, not in the first train job
 
@@ -42,6 +42,34 @@ def eval_dir(task, variant, seed, n):
 def train_targets(name="curve.parquet"):
     """The file `name` of every training job, in a fixed order."""
     return [f"{train_dir(t, v, s)}/{name}" for t, v, s in STUDY.train_jobs()]
+
+
+def train_group_outputs(name, seeds):
+    """The file `name` of every seed of a (task, variant) training job, in seed order."""
+    return [f"{RESULTS}/train/task={{task}}/variant={{variant}}/seed={s}/{name}" for s in seeds]
+
+
+def stacked_variants(names):
+    """The variants among `names` whose seeds train together in one job (fixed N)."""
+    return [v for v in names if STUDY.resolve(v)[1].n_agents_range is None]
+
+
+def per_seed_variants():
+    """Trained variants with scale-aware training (N drawn per seed): one job per seed."""
+    names = [*STUDY.variants, *STUDY.ablation_variants]
+    return [v for v in names if STUDY.resolve(v)[1].n_agents_range is not None]
+
+
+def train_rule(variant):
+    """The rule that trains a variant's seeds."""
+    if variant in per_seed_variants():
+        return "train_seed"
+    return "train" if variant in STUDY.variants else "train_ablation"
+
+
+def wildcard_seed(wildcards):
+    """The one seed of a per-seed training job, as the seeds list the train script reads."""
+    return [int(wildcards.seed)]
 
 
 def eval_targets(name="episodes.parquet"):
@@ -166,8 +194,9 @@ def manifest_entries():
     tables hold every metric computed from them.
     """
     entries = {path: TABLE_RULES[name] for name, path in TABLES.items()}
-    entries.update({path: "train" for path in train_targets("policy.pt")})
-    entries.update({path: "train" for path in train_targets("curve.parquet")})
+    for t, v, s in STUDY.train_jobs():
+        for name in ("policy.pt", "curve.parquet"):
+            entries[f"{train_dir(t, v, s)}/{name}"] = train_rule(v)
     entries.update({path: "ablation_group" for path in ablation_targets()})
     entries[RESOLVED_CONFIG] = "resolved_config"
     entries.update({CLAIMS: "stats_claims", CLAIMS_DETAIL: "stats_claims"})

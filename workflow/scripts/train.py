@@ -1,4 +1,7 @@
-"""Snakemake adapter of rule train: wildcards + config -> swarmscale.train.train."""
+"""Snakemake adapter of rules train/train_ablation/train_seed: one (task, variant), its seeds.
+
+params.seeds lists the seeds in the order of the policy and curve output lists.
+"""
 
 import os
 
@@ -7,22 +10,18 @@ os.environ.setdefault("OMP_NUM_THREADS", str(snakemake.threads))
 import logging
 
 from swarmscale.config import validate_config
-from swarmscale.train import train
+from swarmscale.train import train_seeds
 
 logging.basicConfig(
     filename=snakemake.log[0], filemode="w", level=logging.INFO,
     format="%(asctime)s %(name)s %(levelname)s %(message)s",
 )
-w = snakemake.wildcards
+w, out = snakemake.wildcards, snakemake.output
 try:
-    run = validate_config(snakemake.config).run(w.task, w.variant, int(w.seed))
-    train(
-        run,
-        policy_path=snakemake.output.policy,
-        curve_path=snakemake.output.curve,
-        threads=snakemake.threads,
-        progress=False,
-    )
+    study = validate_config(snakemake.config)
+    runs = [study.run(w.task, w.variant, int(s)) for s in snakemake.params.seeds]
+    train_seeds(runs, policy_paths=list(out.policy), curve_paths=list(out.curve),
+                threads=snakemake.threads, progress=False)
 except Exception:
     logging.getLogger("train").exception("training failed")
     raise

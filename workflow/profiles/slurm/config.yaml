@@ -57,14 +57,21 @@ default-resources:
 # Per rule; names not in the DAG are ignored by Snakemake, so keep these in
 # step with workflow/rules/*.smk (a rule's own resources: are overridden here).
 set-resources:
-  train:
+  train: &train_job
+    # One (task, variant): every seed trained together in one process (8 seeds
+    # of the paper: about 8 replays of 55 MB, one VMAS batch of 8 x 18 envs).
     runtime: 120
-    mem_mb: 2000
+    mem_mb: 3000
     # GPU training (off by default; the paper's model is tiny and CPU-bound).
     # Use one of the two forms your cluster understands:
     # gres: "gpu:1"
     # gpu: 1
     # slurm_partition: gpu
+  train_ablation: *train_job
+  train_seed:
+    # Scale-aware variants: one seed per job (N is drawn per seed).
+    runtime: 60
+    mem_mb: 1500
   evaluate_main: &evaluate_job
     # One (task, variant): every seed x every N (8 x 17 batches of 32 episodes).
     runtime: 60
