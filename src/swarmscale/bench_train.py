@@ -1,22 +1,29 @@
 """Training throughput: swarmscale's DGQL loop vs a straightforward reference loop.
 
-Both run the same paper settings (Table 2: N = 10, k = 5, one GAT layer of 32,
-batch 32, one gradient step per collected swarm transition, target update
-every 200 gradient steps, per-agent epsilon-greedy, Adam 1e-3) for the same
-number of episodes, each in its own subprocess with one thread, so that the
-peak RSS of one does not pollute the other (each child reports its own
-``resource.getrusage(RUSAGE_SELF).ru_maxrss``).
+Three runs of the same paper settings (Table 2: N = 10, k = 5, one GAT layer
+of 32, batch 32, one gradient step per collected swarm transition, target
+update every 200 gradient steps, per-agent epsilon-greedy, Adam 1e-3), one
+after the other in ONE invocation, each in its own subprocess with one
+thread, so that the peak RSS of one does not pollute another (each child
+reports its own ``resource.getrusage(RUSAGE_SELF).ru_maxrss``):
 
-* **swarmscale**: :class:`swarmscale.train.Trainer` as ``train()`` runs it
-  (``num_envs`` episodes per VMAS batch, tensor replay with stored neighbour
-  indices, dense/hand-derived GAT learning step, validation included).
+* **swarmscale x 1**: a one-seed job, :class:`swarmscale.train.Trainer` as
+  ``train_seeds()`` runs it (``num_envs`` episodes per VMAS batch, tensor
+  replay with stored neighbour indices, the compiled generic learning step,
+  validation included);
+* **swarmscale x S** (default 8): an S-seed job, the seeds stacked as the
+  DAG's train rule runs them;
 * **reference**: the obvious implementation -- one unbatched VMAS environment
   (``num_envs = 1``), k-NN edges built with Python loops every step, a Python
   list of PyG ``Data`` objects as replay, ``Batch.from_data_list`` for every
   gradient step, PyG layers forward and autograd backward (no validation).
 
-The figure of merit is paper-faithful episodes per wall second (environment
-and learning together); the ratio is swarmscale's over the reference's.
+Figures of merit, printed together: (a) paper-faithful episodes per wall
+second of the one-seed job over the reference's; (b) per-seed episodes per
+wall second of the S-seed job over the one-seed job's; (c) the S-seed job's
+peak RSS. The same ratios per CPU second of the training loop are printed
+beside them, and the load average before and after, because on a shared
+machine wall seconds are only comparable within one quiet run.
 ``swarmscale bench train`` (the CLI) calls :func:`main`.
 """
 
@@ -24,8 +31,10 @@ from __future__ import annotations
 
 import argparse
 import copy
+import dataclasses
 import json
 import math
+import os
 import resource
 import subprocess
 import sys
@@ -138,72 +147,94 @@ def reference_train(run: RunConfig) -> dict[str, Any]:
             "wall_seconds": time.perf_counter() - start}
 
 
-def _fast_train(run: RunConfig) -> dict[str, Any]:
+def _fast_train(run: RunConfig, seeds: int) -> dict[str, Any]:
     from swarmscale.train import Trainer
 
     start = time.perf_counter()
-    trainer = Trainer(run)
+    trainer = Trainer([dataclasses.replace(run, seed=s) for s in range(seeds)])
     trainer.fit(progress=False)
-    return {"env_steps": trainer.env_steps, "grad_steps": trainer.grad_steps,
+    return {"env_steps": trainer.env_steps * seeds, "grad_steps": trainer.grad_steps * seeds,
             "wall_seconds": time.perf_counter() - start}
 
 
-def run_child(which: str, task: str, episodes: int, config: list[str] | None) -> dict[str, Any]:
-    """Run one implementation in this process (1 thread) and report its figures."""
+def run_child(which: str, task: str, episodes: int, config: list[str] | None,
+              seeds: int = 1) -> dict[str, Any]:
+    """Run one implementation in this process (1 thread) and report its figures.
+
+    ``env_steps``, ``grad_steps`` and the per-second figures count every
+    seed's steps; ``episodes`` is per seed.
+    """
     torch.set_num_threads(1)
     run_cfg = _paper_run(task, episodes, config)
     cpu0 = time.process_time()
-    out = _fast_train(run_cfg) if which == "swarmscale" else reference_train(run_cfg)
+    out = _fast_train(run_cfg, seeds) if which == "swarmscale" else reference_train(run_cfg)
     out["train_cpu_seconds"] = time.process_time() - cpu0
     wall = out["wall_seconds"]
     usage = resource.getrusage(resource.RUSAGE_SELF)
+    seeds = seeds if which == "swarmscale" else 1
     out.update(
-        implementation=which, task=task, episodes=episodes,
+        implementation=which, task=task, episodes=episodes, seeds=seeds,
         cpu_seconds=usage.ru_utime + usage.ru_stime,
         env_steps_per_s=out["env_steps"] / wall, grad_steps_per_s=out["grad_steps"] / wall,
-        episodes_per_s=episodes / wall,
+        seed_episodes_per_s=seeds * episodes / wall,
         peak_rss_mb=resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0,
     )
     return out
 
 
+def _child(which: str, task: str, episodes: int, config: list[str] | None,
+           seeds: int) -> dict[str, Any]:
+    cmd = [sys.executable, "-m", "swarmscale.bench_train", "--child", which,
+           "--episodes", str(episodes), "--task", task, "--seeds", str(seeds)]
+    for path in config or []:
+        cmd += ["--configfile", str(path)]
+    proc = subprocess.run(cmd, capture_output=True, text=True, check=False)
+    if proc.returncode != 0:
+        raise RuntimeError(f"bench_train child {which} x {seeds} failed:\n{proc.stderr[-2000:]}")
+    return json.loads(proc.stdout.strip().splitlines()[-1])
+
+
 def run(
     episodes: int = 20, task: str = "go_to_position", config: list[str] | None = None,
-    reference_episodes: int | None = None,
+    reference_episodes: int | None = None, seeds: int = 8,
 ) -> dict[str, Any]:
-    """Benchmark both implementations, each in its own subprocess.
+    """Benchmark a one-seed job, an S-seed job and the reference, each in its own subprocess.
 
     Args:
-        episodes: Episodes of the swarmscale run.
+        episodes: Episodes per seed of the swarmscale runs.
         task: Task name.
         config: Config files merged on top of the repository's ``config/config.yaml``.
         reference_episodes: Episodes of the reference run (default: ``episodes``).
+        seeds: Seeds S of the stacked job.
 
     Returns:
-        ``{"swarmscale": {...}, "reference": {...}, "speedup": ratio of episodes/s,
-        "seconds_per_1000_episodes": {...}}``.
+        ``{"single": {...}, "stacked": {...}, "reference": {...}, "load": {...}}`` plus
+        (a) ``speedup`` and ``cpu_speedup`` (one-seed job over reference), (b)
+        ``stacking`` and ``cpu_stacking`` (per-seed throughput of the S-seed job over
+        the one-seed job), (c) ``stacked_peak_rss_mb``, and ``seconds_per_1000_episodes``.
     """
-    results: dict[str, Any] = {}
-    for which, eps in (("swarmscale", episodes), ("reference", reference_episodes or episodes)):
-        cmd = [sys.executable, "-m", "swarmscale.bench_train", "--child", which,
-               "--episodes", str(eps), "--task", task]
-        for path in config or []:
-            cmd += ["--configfile", str(path)]
-        proc = subprocess.run(cmd, capture_output=True, text=True, check=False)
-        if proc.returncode != 0:
-            raise RuntimeError(f"bench_train child {which} failed:\n{proc.stderr[-2000:]}")
-        results[which] = json.loads(proc.stdout.strip().splitlines()[-1])
-    fast, ref = results["swarmscale"], results["reference"]
-    results["speedup"] = fast["episodes_per_s"] / ref["episodes_per_s"]
-    results["seconds_per_1000_episodes"] = {
-        k: 1000.0 / results[k]["episodes_per_s"] for k in ("swarmscale", "reference")
+    load_before = os.getloadavg()
+    results: dict[str, Any] = {
+        "single": _child("swarmscale", task, episodes, config, 1),
+        "stacked": _child("swarmscale", task, episodes, config, seeds),
+        "reference": _child("reference", task, reference_episodes or episodes, config, 1),
     }
-    # CPU seconds of the training loop per episode: robust when other jobs share the cores
-    results["cpu_speedup"] = (ref["train_cpu_seconds"] / ref["episodes"]) / (
-        fast["train_cpu_seconds"] / fast["episodes"])
+    results["load"] = {"before": load_before, "after": os.getloadavg()}
+    single, stacked, ref = results["single"], results["stacked"], results["reference"]
+
+    def cpu_per_seed_episode(r: dict[str, Any]) -> float:
+        return r["train_cpu_seconds"] / (r["seeds"] * r["episodes"])
+
+    results["speedup"] = single["seed_episodes_per_s"] / ref["seed_episodes_per_s"]
+    results["cpu_speedup"] = cpu_per_seed_episode(ref) / cpu_per_seed_episode(single)
+    results["stacking"] = stacked["seed_episodes_per_s"] / single["seed_episodes_per_s"]
+    results["cpu_stacking"] = cpu_per_seed_episode(single) / cpu_per_seed_episode(stacked)
+    results["stacked_peak_rss_mb"] = stacked["peak_rss_mb"]
+    results["seconds_per_1000_episodes"] = {
+        k: 1000.0 / results[k]["seed_episodes_per_s"] for k in ("single", "stacked", "reference")
+    }
     results["cpu_seconds_per_1000_episodes"] = {
-        k: 1000.0 * results[k]["train_cpu_seconds"] / results[k]["episodes"]
-        for k in ("swarmscale", "reference")
+        k: 1000.0 * cpu_per_seed_episode(results[k]) for k in ("single", "stacked", "reference")
     }
     return results
 
@@ -213,11 +244,13 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="swarmscale bench train", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--episodes", type=int, default=None,
-                        help="episodes of the swarmscale run (default: the config's "
+                        help="episodes per seed of the swarmscale runs (default: the config's "
                              "train.episodes, i.e. one full paper run: 1000)")
     parser.add_argument("--reference-episodes", type=int, default=30,
                         help="episodes of the reference loop (default 30: its cost per "
                              "episode is constant, ~0.8 s here)")
+    parser.add_argument("--seeds", type=int, default=8,
+                        help="seeds of the stacked job (default 8, the paper's)")
     parser.add_argument("--task", default="go_to_position")
     parser.add_argument("--configfile", dest="config", action="append", default=None,
                         metavar="YAML",
@@ -227,29 +260,39 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--child", choices=("swarmscale", "reference"), help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
     for flag, value in (("--episodes", args.episodes),
-                        ("--reference-episodes", args.reference_episodes)):
+                        ("--reference-episodes", args.reference_episodes),
+                        ("--seeds", args.seeds)):
         if value is not None and value < 1:
             parser.error(f"{flag}: must be >= 1, got {value}")
     if args.episodes is None:
         args.episodes = _paper_run(args.task, None, args.config).train.episodes
     if args.child:
-        print(json.dumps(run_child(args.child, args.task, args.episodes, args.config)))
+        print(json.dumps(run_child(args.child, args.task, args.episodes, args.config,
+                                   args.seeds)))
         return 0
-    res = run(args.episodes, args.task, args.config, args.reference_episodes)
+    res = run(args.episodes, args.task, args.config, args.reference_episodes, args.seeds)
     if args.json:
         print(json.dumps(res, indent=2))
         return 0
-    print(f"DGQL training throughput, task {args.task}, paper settings, 1 thread")
-    print(f"{'':12s} {'episodes':>8s} {'env steps/s':>12s} {'grad steps/s':>13s} "
+    print(f"DGQL training throughput, task {args.task}, paper settings, 1 thread per job; "
+          f"load average {res['load']['before'][0]:.2f} before, "
+          f"{res['load']['after'][0]:.2f} after (2 cores: > 1 means shared)")
+    print(f"{'':16s} {'seeds':>5s} {'ep/seed':>7s} {'env steps/s':>12s} {'grad steps/s':>13s} "
           f"{'wall s':>8s} {'s/1000 ep':>10s} {'cpu s/1000 ep':>14s} {'peak RSS MB':>12s}")
-    for which in ("swarmscale", "reference"):
+    names = {"single": "swarmscale x 1", "stacked": f"swarmscale x {args.seeds}",
+             "reference": "reference"}
+    for which in ("single", "stacked", "reference"):
         r = res[which]
-        print(f"{which:12s} {r['episodes']:8d} {r['env_steps_per_s']:12.0f} "
+        print(f"{names[which]:16s} {r['seeds']:5d} {r['episodes']:7d} {r['env_steps_per_s']:12.0f} "
               f"{r['grad_steps_per_s']:13.0f} {r['wall_seconds']:8.1f} "
-              f"{res['seconds_per_1000_episodes'][which]:10.0f} "
-              f"{res['cpu_seconds_per_1000_episodes'][which]:14.0f} {r['peak_rss_mb']:12.0f}")
-    print(f"speedup (paper-faithful episodes per wall second): {res['speedup']:.1f}x; "
-          f"per CPU second of the training loop: {res['cpu_speedup']:.1f}x")
+              f"{res['seconds_per_1000_episodes'][which]:10.1f} "
+              f"{res['cpu_seconds_per_1000_episodes'][which]:14.1f} {r['peak_rss_mb']:12.0f}")
+    print("(s/1000 ep: wall, resp. CPU, seconds per 1000 episodes of one seed)")
+    print(f"(a) one seed vs the reference loop: {res['speedup']:.1f}x per wall second, "
+          f"{res['cpu_speedup']:.1f}x per CPU second")
+    print(f"(b) per-seed throughput, {args.seeds}-seed job vs 1-seed job: {res['stacking']:.2f}x "
+          f"per wall second, {res['cpu_stacking']:.2f}x per CPU second")
+    print(f"(c) peak RSS of the {args.seeds}-seed job: {res['stacked_peak_rss_mb']:.0f} MB")
     return 0
 
 
