@@ -2,10 +2,10 @@
 
 Three runs of the same paper settings (Table 2: N = 10, k = 5, one GAT layer
 of 32, batch 32, one gradient step per collected swarm transition, target
-update every 200 gradient steps, per-agent epsilon-greedy, Adam 1e-3), one
-after the other in ONE invocation, each in its own subprocess with one
-thread, so that the peak RSS of one does not pollute another (each child
-reports its own ``resource.getrusage(RUSAGE_SELF).ru_maxrss``):
+update every 200 gradient steps, per-agent epsilon-greedy, Adam 1e-3),
+interleaved in ONE subprocess with one thread (:func:`run_child`: each next
+piece of work goes to the run that has had the least wall time so far, so
+the three see the same machine load while they run together):
 
 * **swarmscale x 1**: a one-seed job, :class:`swarmscale.train.Trainer` as
   ``train_seeds()`` runs it (``num_envs`` episodes per VMAS batch, tensor
@@ -22,8 +22,9 @@ Figures of merit, printed together: (a) paper-faithful episodes per wall
 second of the one-seed job over the reference's; (b) per-seed episodes per
 wall second of the S-seed job over the one-seed job's; (c) the S-seed job's
 peak RSS. The same ratios per CPU second of the training loop are printed
-beside them, and the load average before and after, because on a shared
-machine wall seconds are only comparable within one quiet run.
+beside them, and the load average before and after: on a shared machine
+absolute seconds mean little, interleaved ratios more. The peak RSS is that
+of the process holding all three, an upper bound of the S-seed job's.
 ``swarmscale bench train`` (the CLI) calls :func:`main`.
 """
 
@@ -39,13 +40,14 @@ import resource
 import subprocess
 import sys
 import time
+from collections.abc import Iterator
 from typing import Any
 
 import torch
 
 from swarmscale.config import RunConfig, load_config, validate_config
 
-__all__ = ["main", "reference_train", "run", "run_child"]
+__all__ = ["main", "reference_episodes", "reference_train", "run", "run_child"]
 
 
 def _paper_run(task: str, episodes: int | None, configs: list[str] | None) -> RunConfig:
@@ -90,6 +92,19 @@ def reference_train(run: RunConfig) -> dict[str, Any]:
     Returns:
         env_steps, grad_steps and wall_seconds of the run.
     """
+    counts: dict[str, Any] = {}
+    start = time.perf_counter()
+    for _ in reference_episodes(run, counts):
+        pass
+    return {**counts, "wall_seconds": time.perf_counter() - start}
+
+
+def reference_episodes(run: RunConfig, counts: dict[str, Any]) -> Iterator[int]:
+    """:func:`reference_train` one episode at a time; ``counts`` gets env_steps, grad_steps.
+
+    Yields:
+        Episodes done.
+    """
     from torch_geometric.data import Batch, Data
 
     from swarmscale.env import SwarmEnv
@@ -104,7 +119,6 @@ def reference_train(run: RunConfig) -> dict[str, Any]:
     env = SwarmEnv(run.task, cfg.n_agents, 1)
     replay: list[tuple[Data, torch.Tensor, torch.Tensor, Data]] = []
     env_steps = grad_steps = 0
-    start = time.perf_counter()
     for episode in range(cfg.episodes):
         obs = env.reset([10_000_000 + episode])[0]  # (N, 6)
         eps = cfg.epsilon(episode)
@@ -143,62 +157,72 @@ def reference_train(run: RunConfig) -> dict[str, Any]:
                 if grad_steps % cfg.target_update == 0:
                     target.load_state_dict(online.state_dict())
             obs, edges = next_obs, next_edges
-    return {"env_steps": env_steps, "grad_steps": grad_steps,
-            "wall_seconds": time.perf_counter() - start}
+        counts.update(env_steps=env_steps, grad_steps=grad_steps)
+        yield episode + 1
 
 
-def _fast_train(run: RunConfig, seeds: int) -> dict[str, Any]:
-    from swarmscale.train import Trainer
+def _swarmscale_batches(run: RunConfig, seeds: int, counts: dict[str, Any]) -> Iterator[int]:
+    """A ``seeds``-seed job (built on the first step), one episode batch at a time."""
+    from swarmscale.train import Trainer, TrainResult
 
-    start = time.perf_counter()
     trainer = Trainer([dataclasses.replace(run, seed=s) for s in range(seeds)])
-    trainer.fit(progress=False)
-    return {"env_steps": trainer.env_steps * seeds, "grad_steps": trainer.grad_steps * seeds,
-            "wall_seconds": time.perf_counter() - start}
+    for done in trainer.iterate([TrainResult() for _ in range(seeds)]):
+        counts.update(env_steps=trainer.env_steps * seeds, grad_steps=trainer.grad_steps * seeds)
+        yield done
 
 
-def run_child(which: str, task: str, episodes: int, config: list[str] | None,
-              seeds: int = 1) -> dict[str, Any]:
-    """Run one implementation in this process (1 thread) and report its figures.
+def run_child(task: str, episodes: int, reference_episodes_: int, config: list[str] | None,
+              seeds: int = 8) -> dict[str, Any]:
+    """The three runs interleaved in this process (1 thread); each one's figures.
 
-    ``env_steps``, ``grad_steps`` and the per-second figures count every
-    seed's steps; ``episodes`` is per seed.
+    Each run is a generator of work units (an episode batch, a reference
+    episode); the next unit always goes to the unfinished run with the least
+    wall time so far, so all three meet the same machine load while they
+    run together. ``env_steps``, ``grad_steps`` and the per-second figures
+    count every seed's steps; ``episodes`` is per seed. ``peak_rss_mb`` is
+    this process's, which holds all three at once: an upper bound of each.
     """
     torch.set_num_threads(1)
     run_cfg = _paper_run(task, episodes, config)
-    cpu0 = time.process_time()
-    out = _fast_train(run_cfg, seeds) if which == "swarmscale" else reference_train(run_cfg)
-    out["train_cpu_seconds"] = time.process_time() - cpu0
-    wall = out["wall_seconds"]
-    usage = resource.getrusage(resource.RUSAGE_SELF)
-    seeds = seeds if which == "swarmscale" else 1
-    out.update(
-        implementation=which, task=task, episodes=episodes, seeds=seeds,
-        cpu_seconds=usage.ru_utime + usage.ru_stime,
-        env_steps_per_s=out["env_steps"] / wall, grad_steps_per_s=out["grad_steps"] / wall,
-        seed_episodes_per_s=seeds * episodes / wall,
-        peak_rss_mb=resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0,
-    )
+    ref_cfg = _paper_run(task, reference_episodes_, config)
+    counts: dict[str, dict[str, Any]] = {k: {} for k in ("single", "stacked", "reference")}
+    workers = {
+        "single": _swarmscale_batches(run_cfg, 1, counts["single"]),
+        "stacked": _swarmscale_batches(run_cfg, seeds, counts["stacked"]),
+        "reference": reference_episodes(ref_cfg, counts["reference"]),
+    }
+    wall = dict.fromkeys(workers, 0.0)
+    cpu = dict.fromkeys(workers, 0.0)
+    while workers:
+        which = min(workers, key=wall.__getitem__)
+        w0, c0 = time.perf_counter(), time.process_time()
+        try:
+            next(workers[which])
+        except StopIteration:
+            del workers[which]
+        wall[which] += time.perf_counter() - w0
+        cpu[which] += time.process_time() - c0
+    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+    out = {}
+    for which, n_seeds, eps in (("single", 1, episodes), ("stacked", seeds, episodes),
+                                ("reference", 1, reference_episodes_)):
+        c = counts[which]
+        out[which] = {
+            "implementation": "reference" if which == "reference" else "swarmscale",
+            "task": task, "episodes": eps, "seeds": n_seeds, **c,
+            "wall_seconds": wall[which], "train_cpu_seconds": cpu[which],
+            "env_steps_per_s": c["env_steps"] / wall[which],
+            "grad_steps_per_s": c["grad_steps"] / wall[which],
+            "seed_episodes_per_s": n_seeds * eps / wall[which], "peak_rss_mb": peak,
+        }
     return out
-
-
-def _child(which: str, task: str, episodes: int, config: list[str] | None,
-           seeds: int) -> dict[str, Any]:
-    cmd = [sys.executable, "-m", "swarmscale.bench_train", "--child", which,
-           "--episodes", str(episodes), "--task", task, "--seeds", str(seeds)]
-    for path in config or []:
-        cmd += ["--configfile", str(path)]
-    proc = subprocess.run(cmd, capture_output=True, text=True, check=False)
-    if proc.returncode != 0:
-        raise RuntimeError(f"bench_train child {which} x {seeds} failed:\n{proc.stderr[-2000:]}")
-    return json.loads(proc.stdout.strip().splitlines()[-1])
 
 
 def run(
     episodes: int = 20, task: str = "go_to_position", config: list[str] | None = None,
     reference_episodes: int | None = None, seeds: int = 8,
 ) -> dict[str, Any]:
-    """Benchmark a one-seed job, an S-seed job and the reference, each in its own subprocess.
+    """Benchmark a one-seed job, an S-seed job and the reference, interleaved in a subprocess.
 
     Args:
         episodes: Episodes per seed of the swarmscale runs.
@@ -214,11 +238,15 @@ def run(
         the one-seed job), (c) ``stacked_peak_rss_mb``, and ``seconds_per_1000_episodes``.
     """
     load_before = os.getloadavg()
-    results: dict[str, Any] = {
-        "single": _child("swarmscale", task, episodes, config, 1),
-        "stacked": _child("swarmscale", task, episodes, config, seeds),
-        "reference": _child("reference", task, reference_episodes or episodes, config, 1),
-    }
+    cmd = [sys.executable, "-m", "swarmscale.bench_train", "--child", "--episodes",
+           str(episodes), "--reference-episodes", str(reference_episodes or episodes),
+           "--task", task, "--seeds", str(seeds)]
+    for path in config or []:
+        cmd += ["--configfile", str(path)]
+    proc = subprocess.run(cmd, capture_output=True, text=True, check=False)
+    if proc.returncode != 0:
+        raise RuntimeError(f"bench_train child failed:\n{proc.stderr[-2000:]}")
+    results: dict[str, Any] = json.loads(proc.stdout.strip().splitlines()[-1])
     results["load"] = {"before": load_before, "after": os.getloadavg()}
     single, stacked, ref = results["single"], results["stacked"], results["reference"]
 
@@ -257,7 +285,7 @@ def main(argv: list[str] | None = None) -> int:
                         help="config merged on top of config/config.yaml (repeatable, as "
                              "snakemake --configfile)")
     parser.add_argument("--json", action="store_true", help="print the result as JSON")
-    parser.add_argument("--child", choices=("swarmscale", "reference"), help=argparse.SUPPRESS)
+    parser.add_argument("--child", action="store_true", help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
     for flag, value in (("--episodes", args.episodes),
                         ("--reference-episodes", args.reference_episodes),
@@ -267,8 +295,8 @@ def main(argv: list[str] | None = None) -> int:
     if args.episodes is None:
         args.episodes = _paper_run(args.task, None, args.config).train.episodes
     if args.child:
-        print(json.dumps(run_child(args.child, args.task, args.episodes, args.config,
-                                   args.seeds)))
+        print(json.dumps(run_child(args.task, args.episodes, args.reference_episodes,
+                                   args.config, args.seeds)))
         return 0
     res = run(args.episodes, args.task, args.config, args.reference_episodes, args.seeds)
     if args.json:
@@ -287,12 +315,14 @@ def main(argv: list[str] | None = None) -> int:
               f"{r['grad_steps_per_s']:13.0f} {r['wall_seconds']:8.1f} "
               f"{res['seconds_per_1000_episodes'][which]:10.1f} "
               f"{res['cpu_seconds_per_1000_episodes'][which]:14.1f} {r['peak_rss_mb']:12.0f}")
-    print("(s/1000 ep: wall, resp. CPU, seconds per 1000 episodes of one seed)")
+    print("(s/1000 ep: wall, resp. CPU, seconds per 1000 episodes of one seed; the three runs "
+          "interleaved in one process, so the peak RSS is that process's: an upper bound)")
     print(f"(a) one seed vs the reference loop: {res['speedup']:.1f}x per wall second, "
           f"{res['cpu_speedup']:.1f}x per CPU second")
     print(f"(b) per-seed throughput, {args.seeds}-seed job vs 1-seed job: {res['stacking']:.2f}x "
           f"per wall second, {res['cpu_stacking']:.2f}x per CPU second")
-    print(f"(c) peak RSS of the {args.seeds}-seed job: {res['stacked_peak_rss_mb']:.0f} MB")
+    print(f"(c) peak RSS of the {args.seeds}-seed job (upper bound): "
+          f"{res['stacked_peak_rss_mb']:.0f} MB")
     return 0
 
 

@@ -51,7 +51,7 @@ from swarmscale.optim import adam_update, clip_coefficient, flatten_parameters, 
 
 log = logging.getLogger(__name__)
 
-__all__ = ["DenseQ", "PygQ", "SeedLearner", "init_parameters", "td_loss"]
+__all__ = ["DenseQ", "PygQ", "SeedLearner", "init_parameters", "seeded_init", "td_loss"]
 
 
 def td_loss(q: Tensor, actions: Tensor, target: Tensor) -> Tensor:
@@ -99,20 +99,34 @@ class PygQ(nn.Module):
         return q.view(b, n, -1)
 
 
-def init_parameters(net: GraphQNetwork, seed: int) -> Tensor:
-    """Seed ``seed``'s initial flat parameters of ``net``'s architecture.
+def seeded_init(net: GraphQNetwork, seed: int) -> tuple[Tensor, torch.Generator]:
+    """Seed ``seed``'s initial flat parameters of ``net``'s architecture and the rest of its stream.
 
     PyG and torch initialise layers from the global generator, so it is
     forked, seeded with ``seed`` and restored: the weights depend on the seed
-    alone, not on what ran before or beside it in the process.
+    alone, not on what ran before or beside it in the process. The returned
+    generator continues that seeded stream where initialisation left it
+    (what ``torch.manual_seed(seed)`` followed by building the network leaves
+    in the global generator).
 
     Shapes:
-        output: (P,)
+        output: (P,), generator
     """
     with torch.random.fork_rng(devices=[]):
         torch.manual_seed(int(seed))
         fresh = GraphQNetwork(net.cfg)
-    return flatten_parameters(fresh)
+        rest = torch.Generator()
+        rest.set_state(torch.get_rng_state())
+    return flatten_parameters(fresh), rest
+
+
+def init_parameters(net: GraphQNetwork, seed: int) -> Tensor:
+    """Seed ``seed``'s initial flat parameters (:func:`seeded_init` without the stream).
+
+    Shapes:
+        output: (P,)
+    """
+    return seeded_init(net, seed)[0]
 
 
 class SeedLearner:

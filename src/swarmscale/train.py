@@ -64,7 +64,7 @@ import logging
 import math
 import sys
 import time
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -81,7 +81,7 @@ from swarmscale.graph import knn_neighbours
 from swarmscale.io import provenance, write_parquet
 from swarmscale.model import GraphQNetwork
 from swarmscale.replay import ReplayBatch, ReplayBuffer
-from swarmscale.step import SeedLearner, init_parameters, td_loss
+from swarmscale.step import SeedLearner, seeded_init, td_loss
 from swarmscale.tasks import ACTION_FORCES, SwarmScenario, goal_distance
 
 log = logging.getLogger(__name__)
@@ -180,28 +180,33 @@ def td_target(rewards: Tensor, next_q: Tensor, gamma: float) -> Tensor:
 class SeedStreams:
     """Every random stream of one training seed: the one place where training is seeded.
 
-    Network initialisation comes from the global generator forked and seeded
-    with the seed (:func:`swarmscale.step.init_parameters`); start states come
-    from per-episode seeds (:func:`train_episode_seed`). Each stream below is
-    a ``torch.Generator`` of its own, so no draw of one seed moves another's.
-
-    Args:
-        seed: The training seed.
+    ``torch.manual_seed(seed)`` (on a forked global generator) drives network
+    initialisation, and the rest of that stream the dropout uniforms of the
+    online network's loss -- exactly the stream a one-seed run of earlier
+    versions drew them from. The exploration generator drives epsilon draws,
+    random actions and swarm-size draws; the replay generator minibatch
+    sampling. Start states come from per-episode seeds
+    (:func:`train_episode_seed`). No draw of one seed moves another's stream.
     """
 
     seed: int
-    explore: torch.Generator = field(init=False)
+    """The training seed."""
+    init: Tensor
+    """Initial flat parameters (P,)."""
+    explore: torch.Generator
     """Epsilon draws, random actions and swarm-size draws."""
-    replay: torch.Generator = field(init=False)
+    replay: torch.Generator
     """Minibatch sampling."""
-    dropout: torch.Generator = field(init=False)
-    """Dropout uniforms of the online network's loss."""
+    dropout: torch.Generator
+    """Dropout uniforms (the seeded stream after initialisation)."""
 
-    def __post_init__(self) -> None:
-        s = int(self.seed)
-        self.explore = torch.Generator().manual_seed(2 * s + 1)
-        self.replay = torch.Generator().manual_seed(2 * s + 2)
-        self.dropout = torch.Generator().manual_seed(2**40 + s)  # disjoint from the two above
+    @classmethod
+    def of(cls, seed: int, net: GraphQNetwork) -> SeedStreams:
+        """The streams of ``seed`` for a network of ``net``'s architecture."""
+        s = int(seed)
+        init, rest = seeded_init(net, s)
+        return cls(s, init, torch.Generator().manual_seed(2 * s + 1),
+                   torch.Generator().manual_seed(2 * s + 2), rest)
 
 
 @dataclass
@@ -252,14 +257,17 @@ class Trainer:
         self.cfg = self.run.train
         self.model_cfg = self.run.model
         self.seeds = [int(r.seed) for r in runs]
-        self.streams = [SeedStreams(s) for s in self.seeds]
         net = GraphQNetwork(self.model_cfg)
-        init = torch.stack([init_parameters(net, s) for s in self.seeds])
+        self.streams = [SeedStreams.of(s, net) for s in self.seeds]
+        init = torch.stack([st.init for st in self.streams])
         self.learner = SeedLearner(net, init, lr=self.cfg.lr, grad_clip=self.cfg.grad_clip,
                                    compile=self.cfg.compile, backend=self.cfg.backend)
         total = self.cfg.episodes * self.run.task.max_steps
+        # one swarm size: allocate the whole run's replay at once (growing by doubling would
+        # hold the old and the new copy of every seed's storage at the same moment)
+        initial = total if self.cfg.n_agents_range is None else 1024
         self.replay = ReplayBuffer(self.cfg.buffer_capacity, self.model_cfg.n_obs, reserve=total,
-                                   seeds=len(self.seeds))
+                                   initial=initial, seeds=len(self.seeds))
         self.grad_steps = 0
         self.env_steps = 0
         self._envs: dict[tuple[int, int], SwarmEnv] = {}
@@ -456,8 +464,19 @@ class Trainer:
         Returns:
             One :class:`TrainResult` per seed, in the order of the runs.
         """
-        cfg = self.cfg
         results = [TrainResult() for _ in self.seeds]
+        for _ in self.iterate(results, progress):
+            pass
+        return results
+
+    def iterate(self, results: list[TrainResult], progress: bool = False) -> Iterator[int]:
+        """:meth:`fit` one episode batch at a time, filling ``results`` (one per seed).
+
+        Yields:
+            The number of episodes done per seed after each collected batch
+            (``swarmscale bench train`` interleaves trainers this way).
+        """
+        cfg = self.cfg
         idents = [_identity(r) for r in self.runs]
         start = time.perf_counter()
         pending: int | None = None  # episode whose weights are frozen, not yet validated
@@ -520,11 +539,13 @@ class Trainer:
             ):
                 self.learner.freeze()
                 pending = episode - 1
+            if episode < cfg.episodes:
+                yield episode
         if pending is not None:
             record_validation(pending, self.validate_alone())
         if bar is not None:
             bar.close()
-        return results
+        yield episode
 
 
 def _slice(batch: ReplayBatch, a: int, b: int) -> ReplayBatch:
