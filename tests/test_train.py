@@ -267,8 +267,7 @@ def test_scale_aware_seeds_train_one_after_the_other(tmp_path):
 @pytest.mark.parametrize("task", ["go_to_position", "obstacle_avoidance"])
 def test_force_env_is_bit_identical_to_swarm_env(task):
     """The lean VMAS step equals vmas.Environment.step, contacts and obstacle included."""
-    from swarmscale.env import SwarmEnv
-    from swarmscale.train import ForceSwarmEnv
+    from swarmscale.env import ForceSwarmEnv, SwarmEnv
 
     cfg = dataclasses.replace(tiny_run(task=task).task, max_steps=100)
     a, b = SwarmEnv(cfg, 10, 3), ForceSwarmEnv(cfg, 10, 3)

@@ -45,7 +45,7 @@ from torch import Tensor
 from swarmscale.baselines import Policy, make_baseline
 from swarmscale.columns import EVAL_SCHEMA, POSITIONS_SCHEMA, write_table
 from swarmscale.config import BASELINES, ConfigError, EvalConfig, RunConfig, StudyConfig, TaskConfig
-from swarmscale.env import SwarmEnv
+from swarmscale.env import ForceSwarmEnv, SwarmEnv
 from swarmscale.io import provenance, sha256_file
 from swarmscale.metrics import episode_metrics
 from swarmscale.trajectories import write_trajectories
@@ -112,7 +112,9 @@ def rollout_blocks(
     sees) environments ``j * E .. (j + 1) * E - 1``. VMAS's cost per step is
     mostly per-agent Python overhead, nearly flat in the batch size, so this
     is several times cheaper than one batch per policy, with the same values
-    (environments do not interact).
+    (environments do not interact). The world is stepped by
+    :class:`~swarmscale.env.ForceSwarmEnv`, bit-identical to
+    :class:`SwarmEnv` at about half the cost of a step.
 
     Args:
         policies: ``(policy, k)`` per block.
@@ -124,7 +126,7 @@ def rollout_blocks(
         output: positions (T + 1, P * E, N, 2), rewards (T, P * E, N); block j = rows j*E..
     """
     e = len(seeds)
-    env = SwarmEnv(task, n_agents, num_envs=e * len(policies))
+    env = ForceSwarmEnv(task, n_agents, num_envs=e * len(policies))
     obs = env.reset(list(seeds) * len(policies))
     positions = [env.positions().clone()]
     rewards = []

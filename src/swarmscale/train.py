@@ -76,13 +76,13 @@ from torch import Tensor
 
 from swarmscale.checkpoint import save_policy
 from swarmscale.config import RunConfig
-from swarmscale.env import SwarmEnv
+from swarmscale.env import ForceSwarmEnv, SwarmEnv
 from swarmscale.graph import knn_neighbours
 from swarmscale.io import provenance, write_parquet
 from swarmscale.model import GraphQNetwork
 from swarmscale.replay import ReplayBatch, ReplayBuffer
 from swarmscale.step import SeedLearner, seeded_init, td_loss
-from swarmscale.tasks import ACTION_FORCES, SwarmScenario, goal_distance
+from swarmscale.tasks import goal_distance
 
 log = logging.getLogger(__name__)
 
@@ -102,60 +102,6 @@ CURVE_COLUMNS = (
     "val_return",
 )
 """Columns of ``curve.parquet`` (defined in :data:`swarmscale.columns.TRAIN_SCHEMA`)."""
-
-
-class ForceSwarmEnv(SwarmEnv):
-    """:class:`SwarmEnv` that steps the VMAS world with the actions' forces directly.
-
-    ``vmas.Environment.step`` spends most of a step on wrapper work done per
-    agent in Python: converting each discrete index to a force (a dozen
-    small ops), cloning and checking each action, swapping VMAS's private RNG
-    state in and out, and asking the scenario for each agent's observation
-    and reward. This environment maps all indices through
-    :data:`swarmscale.tasks.ACTION_FORCES` in one gather, hands each agent its
-    force, advances VMAS's own ``World`` (the physics: forces, collisions,
-    integration) exactly as ``Environment.step`` does, and reads observations
-    and rewards for the whole swarm at once from the scenario. Trajectories,
-    observations and rewards are bit-identical to the VMAS environment's
-    (``tests/test_train.py`` checks both tasks); a step costs about half.
-    Nothing in these scenarios draws random numbers while stepping, so
-    skipping VMAS's RNG swap changes no stream.
-    """
-
-    def __init__(self, task, n_agents: int, num_envs: int, device: str = "cpu"):
-        import vmas
-
-        if n_agents < 2:
-            raise ValueError(f"n_agents: a swarm needs at least 2 agents, got {n_agents}")
-        self.task, self.n_agents, self.num_envs = task, n_agents, num_envs
-        self.scenario = SwarmScenario()
-        self.env = vmas.make_env(
-            scenario=self.scenario, num_envs=num_envs, device=device, continuous_actions=True,
-            max_steps=None, seed=None, task=task, n_agents=n_agents,
-        )
-        self.t = 0
-        self._forces = ACTION_FORCES.to(device) * task.u_range
-        self._agents = list(self.env.world.agents)
-        if any(a.u_noise or a.action_script is not None for a in self._agents):
-            raise ValueError("ForceSwarmEnv: agents with action noise or scripts are not supported")
-
-    def step(self, actions: Tensor) -> tuple[Tensor, Tensor]:
-        """Apply one discrete action per agent (as :meth:`SwarmEnv.step`).
-
-        Shapes:
-            actions: (B, N) int64 in [0, 9) -> obs (B, N, 6), reward (B, N)
-        """
-        forces = self._forces[actions.t()]  # (N, B, 2): one contiguous force block per agent
-        env, scenario = self.env, self.scenario
-        for agent, force in zip(self._agents, forces, strict=True):
-            agent.action.u = force
-            scenario.env_process_action(agent)  # the agent's dynamics turn u into its force
-        scenario.pre_step()
-        env.world.step()
-        scenario.post_step()
-        env.steps += 1
-        self.t += 1
-        return scenario.swarm_observation(), scenario.swarm_reward()
 
 
 def train_episode_seed(seed: int, episode: int) -> int:
