@@ -66,8 +66,8 @@ train:                     # DGQL, Algorithm 1
   validate_every: 10       # greedy validation every this many episodes (paper: unstated)
   validation_episodes: 8   # validation episodes per round, fixed seeds (paper: unstated)
   validation_seed: 900000  # base seed of validation start states
-  backend: dense           # learning-step implementation: pyg (reference) or dense (tested equal, faster)
-  compile: true            # compile the GAT fast path with torch inductor (needs a C++ compiler; false = eager)
+  backend: dense           # learning-step forward: dense k-NN form (tested equal to PyG, faster) or pyg (reference, eager only)
+  compile: true            # compile the learning step and forwards with torch inductor, every aggregator (needs a C++ compiler; false = eager)
 
 evaluate:                  # zero-shot evaluation (Section 5.2)
   n_agents: [10, 15, 16, 17, 18, 19, 20, 21, 22, 23, 24, 25, 26, 27, 28, 29, 30]  # N_train and 15..30

@@ -245,6 +245,14 @@ def test_train_seeds_writes_every_seed_as_train_does(tmp_path):
     assert meta["extra"]["seeds_in_job"] == [1, 0]
 
 
+def test_pyg_backend_is_eager_only():
+    from swarmscale.config import ConfigError
+
+    with pytest.raises(ConfigError, match="backend: pyg runs eager only"):
+        TrainConfig(backend="pyg")
+    assert TrainConfig(backend="pyg", compile=False).backend == "pyg"
+
+
 def test_runs_that_cannot_train_together_are_refused(tmp_path):
     with pytest.raises(ValueError, match="share task, variant and config; seed 1"):
         Trainer([tiny_run(seed=0), tiny_run(seed=1, lr=1e-2)])

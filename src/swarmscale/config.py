@@ -197,10 +197,12 @@ class TrainConfig:
     validation_seed: int = 900_000
     """Base seed of the validation episodes' start states."""
     backend: str = "dense"
-    """Learning-step implementation: pyg (reference layers) or dense (equivalent, faster)."""
+    """Forward of the learning step: dense (k-NN gather form, tested equal to PyG) or pyg
+    (the PyG layers, the reference; eager only, seed by seed)."""
     compile: bool = True
-    """Compile the GAT fast path (whole gradient step, target and acting forwards) with
-    torch inductor: same maths, float rounding differs from eager; needs a C++ compiler."""
+    """Compile the learning step of every aggregator (gradient step, target and acting
+    forwards) with torch inductor: same maths, float rounding differs from eager; needs a
+    C++ compiler. With false, the same step runs eagerly."""
 
     def __post_init__(self) -> None:
         for key in (
@@ -228,6 +230,8 @@ class TrainConfig:
             raise ConfigError(f"reward: unknown mode {self.reward!r}")
         if self.backend not in ("pyg", "dense"):
             raise ConfigError(f"backend: unknown backend {self.backend!r}")
+        if self.backend == "pyg" and self.compile:
+            raise ConfigError("backend: pyg runs eager only; set compile: false")
         if self.grad_clip is not None and self.grad_clip <= 0:
             raise ConfigError(f"grad_clip: must be > 0 or null, got {self.grad_clip}")
         if self.learning_starts < self.batch_size:
