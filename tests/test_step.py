@@ -79,21 +79,28 @@ def _learner_run(cfg, seed, steps, clip, compile=False, uniform_seed=5):
 
 @pytest.mark.parametrize("aggregator", AGGREGATORS)
 @pytest.mark.parametrize("layers", [1, 2])
-def test_eager_step_equals_autograd_and_torch_adam_bitwise(aggregator, layers):
-    """12 steps, same dropout masks: the generic step IS the textbook step, bit for bit."""
+@pytest.mark.parametrize("clip", [None, 0.05])
+def test_eager_step_equals_autograd_and_torch_adam_bitwise(aggregator, layers, clip):
+    """12 steps, same dropout masks: the generic step IS the textbook step, bit for bit.
+
+    With ``clip`` 0.05 the clipping is active at every step (gradient norms are ~1 here).
+    """
     cfg = _cfg(aggregator, layers)
-    losses, learner, uniforms = _learner_run(cfg, seed=0, steps=12, clip=None)
-    ref_losses, ref_flat = _reference_run(cfg, 0, 12, None, uniforms)
+    losses, learner, uniforms = _learner_run(cfg, seed=0, steps=12, clip=clip)
+    ref_losses, ref_flat = _reference_run(cfg, 0, 12, clip, uniforms)
     assert torch.equal(losses, ref_losses)
     assert torch.equal(learner.online[0], ref_flat)
     assert not torch.equal(ref_flat, init_parameters(GraphQNetwork(cfg), 0))  # it did learn
+    if clip is not None:  # the clip was active: the unclipped run ends elsewhere
+        assert not torch.equal(ref_flat, _reference_run(cfg, 0, 12, None, uniforms)[1])
 
 
 @pytest.mark.parametrize("aggregator", ["gat", "gcn", "max", "none"])
 @pytest.mark.parametrize("self_loops", [True, False])
 @pytest.mark.parametrize("activation", ["relu", "tanh", "elu"])
-def test_eager_step_equals_reference_with_clipping(aggregator, self_loops, activation):
-    """With gradient clipping (active: max norm 0.05), every activation and self-loop setting.
+def test_eager_step_equals_reference_any_activation_and_self_loops(aggregator, self_loops,
+                                                                   activation):
+    """With active clipping, every activation and self-loop setting, K = 2: bitwise.
 
     The step takes the norm of the per-parameter norms of its flat gradient,
     as ``clip_grad_norm_`` does over the parameters, so even that is bitwise.
