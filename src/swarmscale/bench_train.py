@@ -4,8 +4,8 @@ Three runs of the same paper settings (Table 2: N = 10, k = 5, one GAT layer
 of 32, batch 32, one gradient step per collected swarm transition, target
 update every 200 gradient steps, per-agent epsilon-greedy, Adam 1e-3),
 interleaved in ONE subprocess with one thread (:func:`run_child`: each next
-piece of work goes to the run that has had the least wall time so far, so
-the three see the same machine load while they run together):
+piece of work goes to the run that has done the smallest fraction of its
+episodes, so the three advance together and see the same machine load):
 
 * **swarmscale x 1**: a one-seed job, :class:`swarmscale.train.Trainer` as
   ``train_seeds()`` runs it (``num_envs`` episodes per VMAS batch, tensor
@@ -176,11 +176,12 @@ def run_child(task: str, episodes: int, reference_episodes_: int, config: list[s
     """The three runs interleaved in this process (1 thread); each one's figures.
 
     Each run is a generator of work units (an episode batch, a reference
-    episode); the next unit always goes to the unfinished run with the least
-    wall time so far, so all three meet the same machine load while they
-    run together. ``env_steps``, ``grad_steps`` and the per-second figures
-    count every seed's steps; ``episodes`` is per seed. ``peak_rss_mb`` is
-    this process's, which holds all three at once: an upper bound of each.
+    episode); the next unit always goes to the unfinished run that has done
+    the smallest fraction of its episodes, so the three advance together
+    from start to end and meet the same machine load. ``env_steps``,
+    ``grad_steps`` and the per-second figures count every seed's steps;
+    ``episodes`` is per seed. ``peak_rss_mb`` is this process's, which holds
+    all three at once: an upper bound of each.
     """
     torch.set_num_threads(1)
     run_cfg = _paper_run(task, episodes, config)
@@ -191,13 +192,15 @@ def run_child(task: str, episodes: int, reference_episodes_: int, config: list[s
         "stacked": _swarmscale_batches(run_cfg, seeds, counts["stacked"]),
         "reference": reference_episodes(ref_cfg, counts["reference"]),
     }
+    total = {"single": episodes, "stacked": episodes, "reference": reference_episodes_}
+    done = dict.fromkeys(workers, 0)
     wall = dict.fromkeys(workers, 0.0)
     cpu = dict.fromkeys(workers, 0.0)
     while workers:
-        which = min(workers, key=wall.__getitem__)
+        which = min(workers, key=lambda w: done[w] / total[w])
         w0, c0 = time.perf_counter(), time.process_time()
         try:
-            next(workers[which])
+            done[which] = next(workers[which])
         except StopIteration:
             del workers[which]
         wall[which] += time.perf_counter() - w0
