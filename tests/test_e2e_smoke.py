@@ -38,7 +38,12 @@ def test_paper_dry_run_lists_every_variant(dry_copy):
     proc = snakemake(dry_copy, "-n", "--cores", "2")
     study = validate_config(load_config([ROOT / "config/config.yaml"]))
     counts = _planned(proc)
-    assert counts["train"] == len(study.train_jobs()) == 16 + 13 * 2 * 3
+    assert len(study.train_jobs()) == 16 + 13 * 2 * 3  # trained (task, variant, seed)
+    # one job per (task, variant) trains all its seeds; scale-aware seeds train one per job
+    stacked = [v for v in study.ablation_variants if study.resolve(v)[1].n_agents_range is None]
+    assert counts["train"] == 2 * len(study.variants) == 2
+    assert counts["train_ablation"] == 2 * len(stacked) == 2 * 12
+    assert counts["train_seed"] == 2 * len(study.ablation_seeds) == 6  # scale_aware
     text = proc.stdout + proc.stderr
     for variant in [*study.variants, *study.ablation_variants]:
         assert f"variant={variant}/" in text, variant
@@ -47,7 +52,7 @@ def test_paper_dry_run_lists_every_variant(dry_copy):
 
 def test_smoke_dry_run(dry_copy):
     counts = _planned(snakemake(dry_copy, "-n", *SMOKE))
-    assert counts["train"] == 2 * 2 + 2 * 1  # dgql x 2 seeds + k3 x 1 seed, two tasks
+    assert counts["train"] == 2 and counts["train_ablation"] == 2  # dgql, k3; two tasks
 
 
 def test_added_variant_appears_in_dag(dry_copy, tmp_path):

@@ -230,7 +230,7 @@ if ((!SKIP_CLEAN)); then
     compare_tables "$LOCAL_DIR" "$WORK/slurm" slurm
 fi
 
-# 4. Fault run: scancel one running train job, rerun ------------------------------
+# 4. Fault run: scancel one running train job (one (task, variant): all its seeds), rerun
 log "fault run in $WORK/fault"
 copy_workflow "$WORK/fault"
 FAULT_ARGS=("${SLURM_ARGS[@]}" --retries 0)
@@ -272,8 +272,10 @@ log "first fault run ended with exit $rc as expected; rerunning the same command
 run_snakemake "$WORK/fault" "$WORK/fault-2.log" "${FAULT_ARGS[@]}" \
     || { show_tail "$WORK/fault-2.log"; die "rerun after scancel failed"; }
 T_FAULT=$((SECONDS - t))
-grep -q "rule train:" "$WORK/fault-2.log" \
-    || die "the rerun did not run the cancelled train job again"
+victim_rule=${comment#rule_}
+victim_rule=${victim_rule%%_wildcards*}  # train, train_ablation or train_seed
+grep -q "rule ${victim_rule}:" "$WORK/fault-2.log" \
+    || die "the rerun did not run the cancelled ${victim_rule} job again"
 check_went_through_slurm "$WORK/fault-2.log"
 if [[ -d "$WORK/fault/.snakemake/incomplete" ]] \
     && [[ -n "$(find "$WORK/fault/.snakemake/incomplete" -type f -print -quit)" ]]; then
