@@ -237,3 +237,19 @@ def test_pyg_backend_equals_dense_backend():
     torch.testing.assert_close(a.online, b.online, atol=1e-6, rtol=1e-5)
     with pytest.raises(ValueError, match="pyg runs eager only"):
         SeedLearner(net, init, lr=1e-3, backend="pyg", compile=True)
+
+
+def test_attention_dropout_is_no_dense_form_and_active_in_the_pyg_loss():
+    """A GAT with attention dropout: an error when compiling; eager, PyG trains it with it on."""
+    net = GraphQNetwork(_cfg("gat", 1))
+    net.convs[0].dropout = 0.5
+    with pytest.raises(NoDenseFormError, match="attention dropout"):
+        SeedLearner(net, flatten_parameters(net)[None], lr=1e-3, compile=True)
+    learner = SeedLearner(net, flatten_parameters(net)[None], lr=0.0)
+    assert learner.backend == "pyg"
+    obs, nbr, actions, y = _batches(1)
+    ones = [torch.ones(1, 6, 7, 32)]  # keep every unit: only attention dropout is random
+    losses = {float(learner.step(obs, nbr, actions, y, ones)[0]) for _ in range(4)}
+    assert len(losses) > 1  # attention dropout drew masks in the loss
+    q = [learner.q_values(learner.online, obs[0, None], nbr[0, None]) for _ in range(2)]
+    assert torch.equal(q[0], q[1])  # and none when acting

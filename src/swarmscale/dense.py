@@ -57,7 +57,7 @@ from torch_geometric.nn import GATConv, GCNConv, GraphConv, SAGEConv
 
 __all__ = [
     "DENSE_LAYERS", "NoDenseFormError", "dense_embed", "dense_layer", "dense_q",
-    "gather_neighbours", "has_dense_form",
+    "dense_form_error", "gather_neighbours", "has_dense_form",
 ]
 
 
@@ -196,14 +196,19 @@ def dense_layer(conv: nn.Module, h: Tensor, nbr: Tensor) -> Tensor:
     return form(conv, h, nbr)
 
 
-def has_dense_form(model: nn.Module) -> bool:
-    """Whether :func:`dense_q` can evaluate ``model`` (tried on a 1 x 2-agent input)."""
+def dense_form_error(model: nn.Module) -> str | None:
+    """Why :func:`dense_q` cannot evaluate ``model``, or None (tried on a 1 x 2-agent input)."""
     try:
         with torch.no_grad():
             dense_q(model, torch.zeros(1, 2, model.cfg.n_obs), torch.tensor([[[1], [0]]]))
-    except NoDenseFormError:
-        return False
-    return True
+    except NoDenseFormError as err:
+        return str(err)
+    return None
+
+
+def has_dense_form(model: nn.Module) -> bool:
+    """Whether :func:`dense_q` can evaluate ``model``."""
+    return dense_form_error(model) is None
 
 
 def dense_embed(

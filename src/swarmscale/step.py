@@ -43,7 +43,7 @@ import torch
 from torch import Tensor, nn
 from torch.func import functional_call, grad_and_value, vmap
 
-from swarmscale.dense import NoDenseFormError, dense_q, has_dense_form
+from swarmscale.dense import NoDenseFormError, dense_form_error, dense_q
 from swarmscale.graph import neighbours_to_edge_index
 from swarmscale.inductor import ShapeCompiled
 from swarmscale.model import GraphQNetwork
@@ -75,8 +75,13 @@ class DenseQ(nn.Module):
         super().__init__()
         self.net = net
 
-    def forward(self, obs: Tensor, nbr: Tensor, masks: Sequence[Tensor] | None = None) -> Tensor:
-        """Q-values through :func:`swarmscale.dense.dense_q`."""
+    def forward(self, obs: Tensor, nbr: Tensor, masks: Sequence[Tensor] | None = None,
+                train: bool = False) -> Tensor:
+        """Q-values through :func:`swarmscale.dense.dense_q`.
+
+        ``train`` changes nothing: the dense forms draw no random numbers (a
+        layer with its own dropout has no dense form).
+        """
         return dense_q(self.net, obs, nbr, masks)
 
 
@@ -91,11 +96,21 @@ class PygQ(nn.Module):
         super().__init__()
         self.net = net
 
-    def forward(self, obs: Tensor, nbr: Tensor, masks: Sequence[Tensor] | None = None) -> Tensor:
-        """Q-values through the PyG layers on ``nbr``'s edges."""
+    def forward(self, obs: Tensor, nbr: Tensor, masks: Sequence[Tensor] | None = None,
+                train: bool = False) -> Tensor:
+        """Q-values through the PyG layers on ``nbr``'s edges.
+
+        ``train`` runs the layers in training mode, so that a layer's own
+        dropout (e.g. GAT attention dropout) is active in the loss, drawn from
+        the global generator; the feature dropout comes in as ``masks``.
+        """
         b, n, d = obs.shape
         flat_masks = None if masks is None else [m.reshape(b * n, -1) for m in masks]
-        q = self.net(obs.reshape(b * n, d), neighbours_to_edge_index(nbr), masks=flat_masks)
+        self.net.train(train)
+        try:
+            q = self.net(obs.reshape(b * n, d), neighbours_to_edge_index(nbr), masks=flat_masks)
+        finally:
+            self.net.eval()
         return q.view(b, n, -1)
 
 
@@ -162,15 +177,14 @@ class SeedLearner:
         self.aggregator = net.cfg.aggregator
         if backend not in ("dense", "pyg"):
             raise ValueError(f"backend: unknown backend {backend!r}")
-        if backend == "dense" and not has_dense_form(template):
+        why = dense_form_error(template) if backend == "dense" else None
+        if why is not None:
             if compile:
                 raise NoDenseFormError(
-                    f"aggregator {self.aggregator!r} has no dense k-NN form, so it cannot take "
-                    "the compiled learning step; set train.compile: false to train it eagerly "
-                    "through its PyG layers"
+                    f"{why}; without a dense k-NN form it cannot take the compiled learning "
+                    "step: set train.compile: false to train it eagerly through its PyG layers"
                 )
-            log.warning("aggregator %r has no dense form: training eagerly through PyG",
-                        self.aggregator)
+            log.warning("%s: training eagerly through the PyG layers", why)
             backend = "pyg"
         if backend == "pyg" and compile:
             raise ValueError("train.backend: pyg runs eager only; set train.compile: false")
@@ -196,12 +210,14 @@ class SeedLearner:
             self._q = ShapeCompiled(self._q_eager, f"{self.aggregator} Q forward")
 
     # ------------------------------------------------------------ per-seed functions
-    def _q_one(self, flat: Tensor, obs: Tensor, nbr: Tensor, masks=None) -> Tensor:
-        return functional_call(self.module, self.layout.views(flat), (obs, nbr), {"masks": masks})
+    def _q_one(self, flat: Tensor, obs: Tensor, nbr: Tensor, masks=None,
+               train: bool = False) -> Tensor:
+        return functional_call(self.module, self.layout.views(flat), (obs, nbr),
+                               {"masks": masks, "train": train})
 
     def _loss_one(self, flat: Tensor, obs: Tensor, nbr: Tensor, actions: Tensor, target: Tensor,
                   masks) -> Tensor:
-        return td_loss(self._q_one(flat, obs, nbr, masks), actions, target)
+        return td_loss(self._q_one(flat, obs, nbr, masks, train=True), actions, target)
 
     def _step_one(self, flat, exp_avg, exp_avg_sq, step_size, bc2_sqrt, obs, nbr, actions,
                   target, *uniforms):
