@@ -78,7 +78,7 @@ def _learner_run(cfg, seed, steps, clip, compile=False, uniform_seed=5):
 
 
 @pytest.mark.parametrize("aggregator", AGGREGATORS)
-@pytest.mark.parametrize("layers", [1, 2])
+@pytest.mark.parametrize("layers", [1, 2, 3])
 @pytest.mark.parametrize("clip", [None, 0.05])
 def test_eager_step_equals_autograd_and_torch_adam_bitwise(aggregator, layers, clip):
     """12 steps, same dropout masks: the generic step IS the textbook step, bit for bit.
@@ -162,10 +162,11 @@ def test_uniforms_only_with_dropout_and_per_seed():
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("aggregator", COMPILED)
-def test_compiled_step_stays_close_to_eager_and_is_deterministic(aggregator):
+@pytest.mark.parametrize(("aggregator", "layers"),
+                         [(a, 1) for a in COMPILED] + [("gat", 3)])
+def test_compiled_step_stays_close_to_eager_and_is_deterministic(aggregator, layers):
     """Inductor's graph: the eager maths up to float rounding over 40 steps, same on rerun."""
-    cfg = _cfg(aggregator, 1)
+    cfg = _cfg(aggregator, layers)
     runs = []
     for compile_ in (False, True, True):
         losses, learner, _ = _learner_run(cfg, seed=2, steps=40, clip=1.0, compile=compile_)
