@@ -22,6 +22,12 @@ tasks:
     spawn_center: [0.9, -0.9]  # mean start centre in m (authors' code: (1.5,-1.5) + (-0.6, 0.6))
     spawn_std: 0.4             # std of the start-centre noise in m (paper: N(0.6, 0.4^2))
     spacing: 0.15              # start-grid spacing in m (authors' code)
+    reward: individual         # what an agent learns from: its own Eq. (16) reward (paper) | shared swarm sum (authors)
+    penalty_from: centre       # obstacle distance of Eq. (17) from the centre (paper) | surface (authors); no obstacle here
+    train_spawn_std: null      # start-centre noise in training and validation in m; null = spawn_std
+    eval_max_steps: null       # evaluation episode length in steps; null = env.max_steps (authors: 50)
+    obs_frame: world           # observation frame: world [x, y, vx, vy, gx, gy] | goal (centred on the goal)
+    index_feature: false       # append the agent index as a feature (authors' code; model.n_obs: 7)
   obstacle_avoidance:
     goal: [-0.8, 0.8]          # goal g in m (paper Table 2)
     spawn_center: [0.6, -0.6]  # mean start centre in m (authors' code)
@@ -31,6 +37,12 @@ tasks:
     obstacle_radius: 0.2       # obstacle radius R in m (paper Table 2)
     alpha: 2.5                 # obstacle penalty weight of Eq. (17) (paper: 2.5)
     d_thresh: 0.3              # penalty threshold of Eq. (17), centre distance in m (R + agent radius + 0.05)
+    reward: individual         # what an agent learns from: its own Eq. (17) reward (paper and authors) | shared swarm sum
+    penalty_from: centre       # obstacle distance of Eq. (17) from the centre (paper) | surface (authors, d_thresh 1.0)
+    train_spawn_std: null      # start-centre noise in training and validation in m; null = spawn_std (authors: 0, fixed start)
+    eval_max_steps: null       # evaluation episode length in steps; null = env.max_steps
+    obs_frame: world           # observation frame: world [x, y, vx, vy, gx, gy] | goal (centred on the goal)
+    index_feature: false       # append the agent index as a feature (authors' code; model.n_obs: 7)
 
 model:                     # graph Q-network (Section 5.2)
   aggregator: gat          # message-passing layer: gat | gcn | sage | mean | max | sum | none (paper: GAT)
@@ -42,7 +54,7 @@ model:                     # graph Q-network (Section 5.2)
   activation: relu         # non-linearity after message passing (paper: unstated)
   self_loops: true         # a node also sees its own embedding (paper: unstated)
   k: 5                     # neighbours per agent, k-NN recomputed every step (paper: 5)
-  n_obs: 6                 # observation [x, y, vx, vy, gx, gy] (paper)
+  n_obs: 6                 # observation [x, y, vx, vy, gx, gy] (paper); 7 with tasks.*.index_feature
   n_actions: 9             # discrete translations (paper: 9)
 
 train:                     # DGQL, Algorithm 1
@@ -59,7 +71,6 @@ train:                     # DGQL, Algorithm 1
   eps_min: 0.01            # epsilon_min (paper: 0.01)
   eps_decay: 0.001         # lambda in epsilon = max(eps_min, eps_start exp(-lambda episode)) (paper: 1e-3)
   exploration: per_agent   # epsilon draw per agent (paper) or joint for the swarm
-  reward: individual       # per-agent reward Eq. (16)/(17) (paper) or shared swarm sum
   grad_clip: null          # gradient-norm clip (paper: none)
   learning_starts: 32      # transitions before the first gradient step (one batch)
   updates_per_step: 1      # gradient steps per collected environment step (paper: 1)
@@ -76,6 +87,7 @@ evaluate:                  # zero-shot evaluation (Section 5.2)
   goal_radius: 0.1         # 'arrived' radius around the goal in m
   distance_threshold: 0.2  # mean goal distance defining time_to_threshold, in m
   record_episodes: 4       # episodes per job copied to positions.parquet (figures)
+  hit_radius: 0.3          # obstacle_hits: centre distance in m counted as a hit (the authors' count)
 
 variants:                  # name -> flat overrides of model/train keys (docs/ABLATIONS in README)
   dgql: {}                 # the paper policy: Table 2 as above

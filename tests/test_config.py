@@ -7,9 +7,11 @@ import yaml
 from swarmscale.config import (
     AGGREGATORS,
     MODEL_KEYS,
+    TASK_KEYS,
     TRAIN_KEYS,
     ConfigError,
     ModelConfig,
+    StudyConfig,
     TrainConfig,
     load_config,
     schema_path,
@@ -61,9 +63,12 @@ def test_schema_mirrors_dataclasses(schema):
     assert set(props["model"]["properties"]) == set(MODEL_KEYS)
     assert set(props["train"]["properties"]) == set(TRAIN_KEYS)
     assert set(props["model"]["properties"]["aggregator"]["enum"]) == set(AGGREGATORS)
+    task_props = set(props["tasks"]["properties"]["obstacle_avoidance"]["properties"])
+    assert task_props | set(props["env"]["properties"]) == set(TASK_KEYS)
     variant = props["variants"]["additionalProperties"]["properties"]
-    assert set(variant) == set(MODEL_KEYS) | set(TRAIN_KEYS)
-    assert not set(MODEL_KEYS) & set(TRAIN_KEYS), "variant overrides are flat: names must differ"
+    assert set(variant) == set(MODEL_KEYS) | set(TRAIN_KEYS) | set(TASK_KEYS) | {"tasks"}
+    names = [*MODEL_KEYS, *TRAIN_KEYS, *TASK_KEYS]
+    assert len(names) == len(set(names)), "variant overrides are flat: names must differ"
 
 
 def test_every_key_in_config_yaml_is_commented():
@@ -174,3 +179,39 @@ def test_seed_ranges_of_the_paper_config_are_disjoint(paper_cfg):
     assert ranges["evaluation"][0][:2] == (1_000_000, 1_000_032)
     assert ranges["validation"][0][:2] == (900_000, 900_008)
     assert (10_000_000, 10_001_000) in [r[:2] for r in ranges["train"]]
+
+
+def test_variant_task_overrides_flat_and_per_task(paper_cfg):
+    cfg = copy.deepcopy(paper_cfg)
+    cfg["variants"]["small_obstacle"] = {"obstacle_radius": 0.05}
+    cfg["variants"]["authors_reward"] = {
+        "tasks": {"go_to_position": {"reward": "shared"},
+                  "obstacle_avoidance": {"penalty_from": "surface", "d_thresh": 1.0}}}
+    study = validate_config(cfg)
+    assert study.run("obstacle_avoidance", "small_obstacle", 0).task.obstacle_radius == 0.05
+    assert study.run("obstacle_avoidance", "dgql", 0).task.obstacle_radius == 0.2
+    gtp = study.run("go_to_position", "authors_reward", 0).task
+    oa = study.run("obstacle_avoidance", "authors_reward", 0).task
+    assert (gtp.reward, oa.reward) == ("shared", "individual")
+    assert (oa.penalty_from, oa.d_thresh, gtp.penalty_from) == ("surface", 1.0, "centre")
+    assert study.task_config("obstacle_avoidance", "greedy").obstacle_radius == 0.2
+
+
+@pytest.mark.parametrize("over, needle", [
+    ({"tasks": {"go_to_position": {"radius": 1}}}, "variants.v.tasks.go_to_position"),
+    ({"tasks": {"nowhere": {"reward": "shared"}}}, "unknown task 'nowhere'"),
+    ({"index_feature": True}, "model.n_obs"),
+    ({"obs_frame": "ego"}, "obs_frame"),
+])
+def test_bad_variant_task_overrides_are_named(paper_cfg, over, needle):
+    cfg = copy.deepcopy(paper_cfg)
+    cfg["variants"]["v"] = over
+    with pytest.raises(ConfigError, match=needle.replace("(", r"\(")):
+        StudyConfig.from_dict(cfg)
+
+
+def test_index_feature_with_matching_n_obs(paper_cfg):
+    cfg = copy.deepcopy(paper_cfg)
+    cfg["variants"]["indexed"] = {"index_feature": True, "n_obs": 7}
+    run = validate_config(cfg).run("go_to_position", "indexed", 0)
+    assert run.task.n_obs == run.model.n_obs == 7

@@ -235,3 +235,22 @@ def test_evaluate_job_writes_dag_file_names(study, tmp_path):
     evaluate_job(study, "go_to_position", "greedy", 0, 3, None, tmp_path / "job")
     names = sorted(p.name for p in (tmp_path / "job").iterdir())
     assert names == ["episodes.parquet", "positions.parquet", "trajectories.mcap"]
+
+
+def test_evaluation_episode_length_and_variant_task(study, tmp_path):
+    """eval_max_steps shortens test episodes; a variant is evaluated in its own task."""
+    import copy
+
+    cfg = copy.deepcopy(study.raw)
+    cfg["tasks"]["go_to_position"]["eval_max_steps"] = 2
+    short = validate_config(cfg)
+    df = run_eval(short, tmp_path / "short", variant="greedy", task="go_to_position")
+    pos = pd.read_parquet(tmp_path / "short" / "positions.parquet")
+    assert pos.step.max() == 2 and len(df) == EPISODES
+    full = run_eval(study, tmp_path / "full", variant="greedy", task="go_to_position")
+    assert (df.first_step_distance == full.first_step_distance).all()
+    assert not (df.terminal_distance == full.terminal_distance).all()
+    cfg = copy.deepcopy(study.raw)
+    cfg["variants"]["small_obstacle"] = {"obstacle_radius": 0.05}
+    assert validate_config(cfg).task_config("obstacle_avoidance",
+                                            "small_obstacle").obstacle_radius == 0.05

@@ -105,3 +105,17 @@ def test_bad_shapes():
         episode_metrics(traj(), torch.zeros(3, 1, 2), gtp(), EV)
     with pytest.raises(ValueError, match="positions"):
         episode_metrics(traj()[..., 0], torch.zeros(2, 1, 2), gtp(), EV)
+
+
+def test_authors_hit_count_and_first_step_distance():
+    pos = traj()
+    m = episode_metrics(pos, torch.zeros(2, 1, 2), oa(), EV)
+    # agent 0 to the obstacle at (1, 0): t1 0.2, t2 0.25 -> both <= 0.3; agent 1 never
+    assert EV.hit_radius == 0.3
+    assert m["obstacle_hits"].item() == 2.0
+    wide = EvalConfig(n_agents=(2,), episodes=1, hit_radius=0.21)
+    assert episode_metrics(pos, torch.zeros(2, 1, 2), oa(), wide)["obstacle_hits"].item() == 1.0
+    # after the first step: agent 0 at 0.8, agent 1 at 0.5 from the goal
+    assert m["first_step_distance"].item() == pytest.approx((0.8 + 0.5) / 2)
+    assert math.isnan(episode_metrics(pos, torch.zeros(2, 1, 2), gtp(), EV)[
+        "obstacle_hits"].item())

@@ -9,7 +9,9 @@ from swarmscale.tasks import (
     ACTION_FORCES,
     SwarmScenario,
     grid_offsets,
+    observe,
     obstacle_collisions,
+    start_centre,
     task_reward,
 )
 
@@ -129,3 +131,65 @@ def test_bad_task_config_names_field():
         TaskConfig(name="obstacle_avoidance")
     with pytest.raises(ConfigError, match="unknown task"):
         TaskConfig(name="fly")
+
+
+def test_surface_distance_reward_hand_placed():
+    """The authors' penalty: 2.5 max(0, 1 - s_i), s_i the surface distance, R = 0.05."""
+    task = TaskConfig(name="obstacle_avoidance", obstacle_center=(-0.1, 0.1),
+                      obstacle_radius=0.05, agent_radius=0.05, alpha=2.5, d_thresh=1.0,
+                      penalty_from="surface")
+    pos = torch.tensor([[[0.4, 0.1], [1.5, 0.1]]])
+    # agent 0: centre distance 0.5, surface 0.5 - 0.05 - 0.05 = 0.4 -> penalty 2.5 * 0.6
+    r0 = -math.hypot(1.2, 0.7) - 1.5
+    # agent 1: surface distance 1.5 > 1.0: no penalty
+    r1 = -math.hypot(2.3, 0.7)
+    assert torch.allclose(task_reward(pos, task)[0], torch.tensor([r0, r1]), atol=1e-6)
+    centre = TaskConfig(**{**task.__dict__, "penalty_from": "centre"})
+    assert task_reward(pos, centre)[0, 0].item() == pytest.approx(-math.hypot(1.2, 0.7) - 1.25)
+
+
+def test_goal_frame_and_index_feature():
+    pos = torch.tensor([[[0.2, 0.8], [-0.8, 0.0]]])
+    vel = torch.tensor([[[0.1, 0.0], [0.0, -0.1]]])
+    world = observe(pos, vel, GTP)
+    assert world[0, 0].tolist() == pytest.approx([0.2, 0.8, 0.1, 0.0, -0.8, 0.8])
+    goal = observe(pos, vel, TaskConfig(name="go_to_position", obs_frame="goal"))
+    assert goal[0, 0].tolist() == pytest.approx([1.0, 0.0, 0.1, 0.0, 0.0, 0.0])
+    assert goal[0, 1].tolist() == pytest.approx([0.0, -0.8, 0.0, -0.1, 0.0, 0.0])
+    indexed = TaskConfig(name="go_to_position", index_feature=True)
+    obs = observe(pos, vel, indexed)
+    assert indexed.n_obs == 7 and obs.shape == (1, 2, 7)
+    assert obs[0, :, 6].tolist() == [0.0, 1.0] and torch.equal(obs[..., :6], world)
+
+
+def test_env_observes_in_the_task_frame():
+    task = TaskConfig(name="go_to_position", obs_frame="goal", index_feature=True)
+    env = SwarmEnv(task, 3, num_envs=2)
+    obs = env.reset([5, 6])
+    goal = torch.tensor(task.goal)
+    assert obs.shape == (2, 3, 7)
+    assert torch.allclose(obs[..., :2], env.positions() - goal)
+    assert obs[..., 6].tolist() == [[0.0, 1.0, 2.0]] * 2
+    obs, _ = env.step(torch.zeros(2, 3, dtype=torch.long))
+    assert torch.allclose(obs[..., :2], env.positions() - goal)
+
+
+def test_training_and_evaluation_forms_of_a_task():
+    task = TaskConfig(name="obstacle_avoidance", obstacle_center=(-0.1, 0.1), spawn_std=0.1,
+                      train_spawn_std=0.0, eval_max_steps=50)
+    assert task.for_training().spawn_std == 0.0 and task.for_training().max_steps == 100
+    assert task.for_evaluation().max_steps == 50 and task.for_evaluation().spawn_std == 0.1
+    # a fixed training start: every seed gives the same centre
+    fixed = task.for_training()
+    assert start_centre(fixed, 1).tolist() == start_centre(fixed, 2).tolist()
+    assert start_centre(fixed, 1).tolist() == pytest.approx(list(fixed.spawn_center))
+    assert start_centre(task, 1).tolist() != start_centre(task, 2).tolist()
+    assert TaskConfig(name="go_to_position").for_training() == TaskConfig(name="go_to_position")
+
+
+@pytest.mark.parametrize("key, value", [("reward", "team"), ("penalty_from", "edge"),
+                                        ("train_spawn_std", -0.1), ("eval_max_steps", 0),
+                                        ("obs_frame", "agent")])
+def test_bad_protocol_keys_are_named(key, value):
+    with pytest.raises(ValueError, match=key):
+        TaskConfig(name="go_to_position", **{key: value})

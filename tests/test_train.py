@@ -21,8 +21,8 @@ from swarmscale.train import (
 )
 
 
-def tiny_run(task="go_to_position", variant="dgql", seed=0, **train_over):
-    task_cfg = TaskConfig(name=task, max_steps=8,
+def tiny_run(task="go_to_position", variant="dgql", seed=0, reward="individual", **train_over):
+    task_cfg = TaskConfig(name=task, max_steps=8, reward=reward,
                           obstacle_center=(-0.1, 0.1) if task != "go_to_position" else None)
     over = dict(episodes=4, n_agents=4, num_envs=2, validate_every=2, validation_episodes=2,
                 target_update=5, compile=False)  # eager here; tests/test_optim.py compiles

@@ -105,6 +105,12 @@ EVAL_SCHEMA = pa.schema(
                "min_t ‖p_i^t - o‖, t = 1..T; NaN for tasks without obstacle."),
         _field("dispersion", pa.float64(), "m",
                "Mean distance of the agents to the swarm centroid after the last step."),
+        _field("obstacle_hits", pa.float64(), "agent-steps",
+               "The authors' hit count: pairs (i, t), t = 1..T, with ‖p_i^t - o‖ <= "
+               "evaluate.hit_radius (0.3 m); NaN for tasks without obstacle."),
+        _field("first_step_distance", pa.float64(), "m",
+               "Mean over agents of the distance to the goal after the first step, "
+               "(1/N) sum_i ‖p_i^1 - g‖: the authors' \"beginning\" distance."),
     ]
 )
 """One row per evaluation episode."""

@@ -87,6 +87,25 @@ class TaskConfig:
     """Force magnitude per axis of a discrete action (VMAS default)."""
     contact_margin: float = 0.01
     """Extra distance (metres) within which two bodies count as in contact."""
+    reward: str = "individual"
+    """What each agent learns from: individual (its own Eq. 16/17 reward, the paper) or shared
+    (the swarm's sum, every agent the same value: the authors' Go-to-Position reward)."""
+    penalty_from: str = "centre"
+    """Where Eq. (17)'s obstacle distance is measured from: centre (||p_i - o||, the paper) or
+    surface (||p_i - o|| - R - agent_radius, the authors' code, with d_thresh 1.0)."""
+    train_spawn_std: float | None = None
+    """Start-centre noise of training and validation episodes (metres); None = spawn_std. The
+    authors' Obstacle Avoidance trained from one fixed start (0) and tested with noise."""
+    eval_max_steps: int | None = None
+    """Length of evaluation episodes in steps; None = max_steps (the authors tested
+    Go-to-Position for 50 steps)."""
+    obs_frame: str = "world"
+    """Frame of an agent's position and goal in its observation: world ([x, y, vx, vy, gx, gy],
+    the authors' code) or goal ([x - gx, y - gy, vx, vy, 0, 0]: centred on the goal, one
+    reading of the paper's "normalized to a local frame")."""
+    index_feature: bool = False
+    """Append the agent's index 0..N-1 as a 7th observation feature, unnormalised (the authors'
+    code; it breaks permutation invariance). The model's n_obs must then be 7."""
 
     def __post_init__(self) -> None:
         if self.name not in TASKS:
@@ -107,11 +126,44 @@ class TaskConfig:
                 raise ConfigError(f"{key}: must be > 0, got {getattr(self, key)}")
         if self.max_steps < 1:
             raise ConfigError(f"max_steps: must be >= 1, got {self.max_steps}")
+        if self.reward not in ("individual", "shared"):
+            raise ConfigError(f"reward: unknown mode {self.reward!r}; expected individual | shared")
+        if self.penalty_from not in ("centre", "surface"):
+            raise ConfigError(f"penalty_from: expected centre | surface, got {self.penalty_from!r}")
+        if self.train_spawn_std is not None and self.train_spawn_std < 0:
+            raise ConfigError(f"train_spawn_std: must be >= 0 or null, got {self.train_spawn_std}")
+        if self.eval_max_steps is not None and self.eval_max_steps < 1:
+            raise ConfigError(f"eval_max_steps: must be >= 1 or null, got {self.eval_max_steps}")
+        if self.obs_frame not in ("world", "goal"):
+            raise ConfigError(f"obs_frame: expected world | goal, got {self.obs_frame!r}")
 
     @property
     def has_obstacle(self) -> bool:
         """Whether the task has an obstacle."""
         return self.obstacle_center is not None
+
+    @property
+    def n_obs(self) -> int:
+        """Observation width per agent: 6, plus 1 with the agent-index feature."""
+        return 6 + int(self.index_feature)
+
+    @property
+    def test_steps(self) -> int:
+        """Steps of an evaluation episode (``eval_max_steps``, else ``max_steps``)."""
+        return self.max_steps if self.eval_max_steps is None else int(self.eval_max_steps)
+
+    def for_training(self) -> TaskConfig:
+        """This task as training and validation episodes see it (``train_spawn_std``)."""
+        if self.train_spawn_std is None or self.train_spawn_std == self.spawn_std:
+            return self
+        return dataclasses.replace(self, spawn_std=float(self.train_spawn_std),
+                                   train_spawn_std=None)
+
+    def for_evaluation(self) -> TaskConfig:
+        """This task as evaluation episodes see it (``eval_max_steps``)."""
+        if self.eval_max_steps is None or self.eval_max_steps == self.max_steps:
+            return self
+        return dataclasses.replace(self, max_steps=int(self.eval_max_steps), eval_max_steps=None)
 
 
 @dataclass(frozen=True)
@@ -187,8 +239,6 @@ class TrainConfig:
     """Decay rate lambda per episode (paper: 1e-3)."""
     exploration: str = "per_agent"
     """epsilon-greedy draw: per_agent (paper) or joint (one draw for the whole swarm)."""
-    reward: str = "individual"
-    """Reward each agent learns from: individual (paper Eq. 16/17) or shared (swarm sum)."""
     grad_clip: float | None = None
     """Gradient-norm clipping threshold (None = off, as in the paper)."""
     learning_starts: int = 32
@@ -229,8 +279,6 @@ class TrainConfig:
             raise ConfigError("eps_min/eps_start: need 0 <= eps_min <= eps_start <= 1")
         if self.exploration not in ("per_agent", "joint"):
             raise ConfigError(f"exploration: unknown mode {self.exploration!r}")
-        if self.reward not in ("individual", "shared"):
-            raise ConfigError(f"reward: unknown mode {self.reward!r}")
         if self.backend not in ("pyg", "dense"):
             raise ConfigError(f"backend: unknown backend {self.backend!r}")
         if self.grad_clip is not None and self.grad_clip <= 0:
@@ -261,6 +309,9 @@ class EvalConfig:
     """Mean goal distance that defines time_to_threshold, metres."""
     record_episodes: int = 4
     """Episodes per job whose positions go to positions.parquet (the MCAP holds all)."""
+    hit_radius: float = 0.3
+    """Centre distance to the obstacle (metres) within which an agent-step counts as a hit in
+    obstacle_hits: the authors' count (surface distance <= 0.2 with their 0.05 m obstacle)."""
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "n_agents", tuple(int(n) for n in self.n_agents))
@@ -271,6 +322,8 @@ class EvalConfig:
             raise ConfigError(f"evaluate.n_agents: swarm sizes must be >= 2, got {bad}")
         if self.episodes < 1:
             raise ConfigError(f"evaluate.episodes: must be >= 1, got {self.episodes}")
+        if not self.hit_radius > 0:
+            raise ConfigError(f"evaluate.hit_radius: must be > 0, got {self.hit_radius}")
 
 
 @dataclass(frozen=True)
@@ -287,6 +340,14 @@ class RunConfig:
     """Variant name (a key of ``variants``, or a baseline)."""
     seed: int
     """Training seed."""
+
+    def __post_init__(self) -> None:
+        if self.model.n_obs != self.task.n_obs:
+            raise ConfigError(
+                f"model.n_obs: the task {self.task.name} observes {self.task.n_obs} features per "
+                f"agent (index_feature: {str(self.task.index_feature).lower()}), model.n_obs is "
+                f"{self.model.n_obs}; set n_obs: {self.task.n_obs}"
+            )
 
     def to_dict(self) -> dict[str, Any]:
         """A JSON-serialisable dict of the resolved config."""
@@ -311,8 +372,10 @@ class RunConfig:
 
 MODEL_KEYS = tuple(f.name for f in dataclasses.fields(ModelConfig))
 TRAIN_KEYS = tuple(f.name for f in dataclasses.fields(TrainConfig))
-VARIANT_KEYS = MODEL_KEYS + TRAIN_KEYS
-"""Keys a variant may override (flat: model and train fields have distinct names)."""
+TASK_KEYS = tuple(f.name for f in dataclasses.fields(TaskConfig) if f.name != "name")
+VARIANT_KEYS = MODEL_KEYS + TRAIN_KEYS + TASK_KEYS
+"""Keys a variant may override (flat: model, train and task fields have distinct names; task
+keys may also be given per task under the variant's ``tasks:``)."""
 
 
 @dataclass(frozen=True)
@@ -392,6 +455,8 @@ class StudyConfig:
         )
         for name in overrides:  # resolve every variant once so bad overrides fail now
             self.resolve(name)
+            for task in self.tasks:
+                self.run(task, name, 0)
         self._check_seed_ranges()
         return self
 
@@ -444,13 +509,8 @@ class StudyConfig:
                             )
 
     def resolve(self, variant: str) -> tuple[ModelConfig, TrainConfig]:
-        """Apply a variant's overrides to the default model and train configs."""
-        if variant not in self.variant_overrides:
-            raise ConfigError(f"variants: unknown variant {variant!r}")
-        over = self.variant_overrides[variant]
-        unknown = sorted(set(over) - set(VARIANT_KEYS))
-        if unknown:
-            raise ConfigError(f"variants.{variant}: unknown override key(s) {unknown}")
+        """Apply a variant's model and train overrides to the default configs."""
+        over = self._overrides(variant)
         try:
             model = dataclasses.replace(
                 self.model, **{k: v for k, v in over.items() if k in MODEL_KEYS}
@@ -462,12 +522,44 @@ class StudyConfig:
             raise ConfigError(f"variants.{variant}.{err}") from None
         return model, train
 
-    def run(self, task: str, variant: str, seed: int) -> RunConfig:
-        """The resolved config of one (task, variant, seed) training job."""
+    def task_config(self, task: str, variant: str | None = None) -> TaskConfig:
+        """The task as a variant trains and is evaluated on it (the study's for None/baselines).
+
+        A variant's flat task keys apply to every task; its ``tasks: {task: {...}}``
+        entries to that task only (they win over the flat ones).
+        """
         if task not in self.task_configs:
             raise ConfigError(f"task: {task!r} is not in study.tasks {self.tasks}")
+        base = self.task_configs[task]
+        if variant is None or variant in BASELINES:
+            return base
+        over = self._overrides(variant)
+        per_task = dict((over.get("tasks") or {}).get(task) or {})
+        flat = {k: v for k, v in over.items() if k in TASK_KEYS}
+        try:
+            return dataclasses.replace(base, **{**flat, **per_task})
+        except ConfigError as err:
+            raise ConfigError(f"variants.{variant}.{err}") from None
+
+    def _overrides(self, variant: str) -> dict[str, Any]:
+        if variant not in self.variant_overrides:
+            raise ConfigError(f"variants: unknown variant {variant!r}")
+        over = self.variant_overrides[variant]
+        unknown = sorted(set(over) - set(VARIANT_KEYS) - {"tasks"})
+        if unknown:
+            raise ConfigError(f"variants.{variant}: unknown override key(s) {unknown}")
+        for task, keys in (over.get("tasks") or {}).items():
+            if task not in TASKS:
+                raise ConfigError(f"variants.{variant}.tasks: unknown task {task!r}")
+            bad = sorted(set(keys or {}) - set(TASK_KEYS))
+            if bad:
+                raise ConfigError(f"variants.{variant}.tasks.{task}: unknown task key(s) {bad}")
+        return over
+
+    def run(self, task: str, variant: str, seed: int) -> RunConfig:
+        """The resolved config of one (task, variant, seed) training job."""
         model, train = self.resolve(variant)
-        return RunConfig(self.task_configs[task], model, train, variant, int(seed))
+        return RunConfig(self.task_config(task, variant), model, train, variant, int(seed))
 
     @property
     def ablation_variants(self) -> tuple[str, ...]:

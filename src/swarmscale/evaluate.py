@@ -330,9 +330,10 @@ def evaluate_group(
         s: resolve_policy(study, task, variant, s, policy_paths[s])
         for s in sorted({s for s, _ in keys})
     }
-    # the study's task defines the evaluation (a checkpoint trained under another task
-    # config is flagged by resolve_policy's config_hash warning)
-    task_cfg = study.task_configs[task]
+    # the variant's task as the study defines it (its task overrides, e.g. another obstacle
+    # radius, included) in its evaluation form (eval_max_steps); a checkpoint trained under
+    # another task config is flagged by resolve_policy's config_hash warning
+    task_cfg = study.task_config(task, variant).for_evaluation()
     if threads is not None:
         torch.set_num_threads(int(threads))
     results = {}

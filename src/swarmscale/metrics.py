@@ -37,6 +37,8 @@ METRIC_COLUMNS = (
     "min_separation",
     "mean_min_obstacle_distance",
     "dispersion",
+    "obstacle_hits",
+    "first_step_distance",
 )
 """Metric columns of an evaluation row, in schema order."""
 
@@ -133,5 +135,11 @@ def episode_metrics(
     final = pos[-1]  # (B, N, 2)
     centroid = final.mean(dim=1, keepdim=True)
     out["dispersion"] = torch.linalg.vector_norm(final - centroid, dim=-1).mean(dim=-1)
+
+    if task.has_obstacle:  # the authors' hit count: centre distance <= hit_radius after a step
+        out["obstacle_hits"] = (d_obs <= evaluation.hit_radius).sum(dim=(0, 2)).double()
+    else:
+        out["obstacle_hits"] = nan.clone()
+    out["first_step_distance"] = d_goal[1].mean(dim=-1)  # the authors' "beginning" distance
     assert tuple(out) == METRIC_COLUMNS
     return out

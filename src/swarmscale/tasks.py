@@ -78,6 +78,13 @@ def goal_distance(pos: Tensor, goal: Tensor) -> Tensor:
 def task_reward(pos: Tensor, task: TaskConfig) -> Tensor:
     """Per-agent reward of Eq. (16) or Eq. (17).
 
+    ``r_i = -||p_i - g|| - alpha max(0, d_thresh - d_i)`` where ``d_i`` is the
+    distance to the obstacle centre, ``||p_i - o||`` (``penalty_from:
+    centre``, the paper), or to its surface, ``||p_i - o|| - R -
+    agent_radius`` (``surface``, the authors' code). Whether an agent learns
+    from this value or from the swarm's sum is ``task.reward``, applied by
+    the learner.
+
     Shapes:
         pos: (..., N, 2) -> (..., N)
     """
@@ -86,8 +93,32 @@ def task_reward(pos: Tensor, task: TaskConfig) -> Tensor:
     if task.has_obstacle:
         center = torch.tensor(task.obstacle_center, dtype=pos.dtype, device=pos.device)
         d_obs = torch.linalg.vector_norm(pos - center, dim=-1)
+        if task.penalty_from == "surface":
+            d_obs = d_obs - task.obstacle_radius - task.agent_radius
         reward = reward - task.alpha * torch.clamp(task.d_thresh - d_obs, min=0.0)
     return reward
+
+
+def observe(pos: Tensor, vel: Tensor, task: TaskConfig) -> Tensor:
+    """Every agent's observation in the task's frame (``task.obs_frame``).
+
+    ``world``: ``[x, y, vx, vy, gx, gy]``; ``goal``: ``[x - gx, y - gy, vx,
+    vy, 0, 0]`` (positions centred on the goal). With ``task.index_feature``
+    the agent's index ``0..N-1`` follows as a float.
+
+    Shapes:
+        pos: (B, N, 2), vel: (B, N, 2) -> (B, N, task.n_obs)
+    """
+    b, n, _ = pos.shape
+    goal = torch.tensor(task.goal, dtype=pos.dtype, device=pos.device).expand(b, n, 2)
+    if task.obs_frame == "goal":
+        parts = [pos - goal, vel, torch.zeros_like(goal)]
+    else:
+        parts = [pos, vel, goal]
+    if task.index_feature:
+        idx = torch.arange(n, dtype=pos.dtype, device=pos.device)
+        parts.append(idx.view(1, n, 1).expand(b, n, 1))
+    return torch.cat(parts, dim=-1)
 
 
 def obstacle_collisions(pos: Tensor, center: Sequence[float], radius: float) -> Tensor:
@@ -196,16 +227,15 @@ class SwarmScenario(BaseScenario):
         return torch.stack([a.state.pos for a in self.world.agents], dim=1)
 
     def swarm_observation(self) -> Tensor:
-        """Every agent's :meth:`observation` at once.
+        """Every agent's :meth:`observation` at once (:func:`observe`).
 
         Shapes:
-            output: (batch_dim, N, 6)
+            output: (batch_dim, N, task.n_obs)
         """
         agents = self.world.agents
         pos = torch.stack([a.state.pos for a in agents], dim=1)
         vel = torch.stack([a.state.vel for a in agents], dim=1)
-        goal = self.goal_pos.expand(pos.shape[0], len(agents), 2)
-        return torch.cat([pos, vel, goal], dim=-1)
+        return observe(pos, vel, self.task)
 
     def swarm_reward(self) -> Tensor:
         """Every agent's :meth:`reward` at once (Eq. 16/17).
@@ -217,9 +247,12 @@ class SwarmScenario(BaseScenario):
         return self._reward_cache
 
     def observation(self, agent: Agent) -> Tensor:
-        """``[x, y, vx, vy, gx, gy]`` of one agent, shape (batch_dim, 6)."""
-        goal = self.goal_pos.expand(agent.state.pos.shape[0], 2)
-        return torch.cat([agent.state.pos, agent.state.vel, goal], dim=-1)
+        """One agent's row of :func:`observe`, shape (batch_dim, task.n_obs)."""
+        idx = int(agent.name.rsplit("_", 1)[1])
+        if not self.task.index_feature and self.task.obs_frame == "world":
+            goal = self.goal_pos.expand(agent.state.pos.shape[0], 2)
+            return torch.cat([agent.state.pos, agent.state.vel, goal], dim=-1)
+        return self.swarm_observation()[:, idx]
 
     def reward(self, agent: Agent) -> Tensor:
         """Eq. (16)/(17) for one agent, shape (batch_dim,); computed once per step for all."""

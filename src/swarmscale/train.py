@@ -240,7 +240,7 @@ class Trainer:
     def _env(self, n: int, num: int) -> SwarmEnv:
         key = (n, num)
         if key not in self._envs:
-            self._envs[key] = ForceSwarmEnv(self.run.task, n, num)
+            self._envs[key] = ForceSwarmEnv(self.run.task.for_training(), n, num)
         return self._envs[key]
 
     def _draw_n(self) -> int:
@@ -376,8 +376,8 @@ class Trainer:
             next_obs, reward = env.step(actions)
             next_nbr = knn_neighbours(next_obs[..., :2], k)
             r_tr = reward[:nb]
-            learn_r = r_tr if cfg.reward == "individual" else r_tr.sum(-1, keepdim=True).expand(
-                nb, n)
+            shared = self.run.task.reward == "shared"  # every agent learns the swarm's sum
+            learn_r = r_tr.sum(-1, keepdim=True).expand(nb, n) if shared else r_tr
             self.replay.add(obs[:nb], actions[:nb], learn_r, next_obs[:nb], nbr[:nb],
                             next_nbr[:nb])
             self.env_steps += nb
@@ -398,7 +398,7 @@ class Trainer:
             obs, nbr = next_obs, next_nbr
         val = None
         if nv:
-            dist = goal_distance(obs[nb:, :, :2], self.goal).mean()
+            dist = goal_distance(env.positions()[nb:], self.goal).mean()
             val = (float(val_ret.mean()), float(dist))
         return returns, losses, val
 
@@ -418,7 +418,7 @@ class Trainer:
             nbr = knn_neighbours(obs[..., :2], self.mcfg.k)
             obs, reward = env.step(self._greedy(self.val_net, obs, nbr, f"validation, step {t}"))
             ret += reward.sum(-1)
-        dist = goal_distance(obs[..., :2], self.goal).mean()
+        dist = goal_distance(env.positions(), self.goal).mean()
         return float(ret.mean()), float(dist)
 
     # ------------------------------------------------------------------ the run

@@ -129,6 +129,36 @@ properties:
           d_thresh:
             type: number
             minimum: 0
+          reward:
+            enum:
+            - individual
+            - shared
+            description: what an agent learns from
+          penalty_from:
+            enum:
+            - centre
+            - surface
+            description: where Eq. (17)'s obstacle distance is measured from
+          train_spawn_std:
+            anyOf:
+            - type: number
+              minimum: 0
+            - type: 'null'
+            description: start-centre noise in training; null = spawn_std
+          eval_max_steps:
+            anyOf:
+            - type: integer
+              minimum: 1
+            - type: 'null'
+            description: evaluation episode length; null = env.max_steps
+          obs_frame:
+            enum:
+            - world
+            - goal
+            description: observation frame
+          index_feature:
+            type: boolean
+            description: append the agent index as a feature
         required:
         - goal
         - spawn_center
@@ -187,7 +217,10 @@ properties:
         type: integer
         minimum: 1
       n_obs:
-        const: 6
+        enum:
+        - 6
+        - 7
+        description: observation width; 7 with the agent-index feature (index_feature)
       n_actions:
         const: 9
     required:
@@ -255,10 +288,6 @@ properties:
         enum:
         - per_agent
         - joint
-      reward:
-        enum:
-        - individual
-        - shared
       grad_clip:
         anyOf:
         - type: 'null'
@@ -299,7 +328,6 @@ properties:
     - eps_min
     - eps_decay
     - exploration
-    - reward
     - grad_clip
     - learning_starts
     - updates_per_step
@@ -334,6 +362,9 @@ properties:
       record_episodes:
         type: integer
         minimum: 0
+      hit_radius:
+        type: number
+        exclusiveMinimum: 0
     required:
     - n_agents
     - episodes
@@ -341,6 +372,7 @@ properties:
     - goal_radius
     - distance_threshold
     - record_episodes
+    - hit_radius
   variants:
     type: object
     minProperties: 1
@@ -400,8 +432,6 @@ properties:
           $ref: '#/properties/train/properties/eps_decay'
         exploration:
           $ref: '#/properties/train/properties/exploration'
-        reward:
-          $ref: '#/properties/train/properties/reward'
         grad_clip:
           $ref: '#/properties/train/properties/grad_clip'
         learning_starts:
@@ -418,6 +448,115 @@ properties:
           $ref: '#/properties/train/properties/backend'
         compile:
           $ref: '#/properties/train/properties/compile'
+        max_steps:
+          $ref: '#/properties/env/properties/max_steps'
+        agent_radius:
+          $ref: '#/properties/env/properties/agent_radius'
+        dt:
+          $ref: '#/properties/env/properties/dt'
+        drag:
+          $ref: '#/properties/env/properties/drag'
+        u_range:
+          $ref: '#/properties/env/properties/u_range'
+        contact_margin:
+          $ref: '#/properties/env/properties/contact_margin'
+        goal:
+          $ref: '#/properties/tasks/properties/obstacle_avoidance/properties/goal'
+        spawn_center:
+          $ref: '#/properties/tasks/properties/obstacle_avoidance/properties/spawn_center'
+        spawn_std:
+          $ref: '#/properties/tasks/properties/obstacle_avoidance/properties/spawn_std'
+        spacing:
+          $ref: '#/properties/tasks/properties/obstacle_avoidance/properties/spacing'
+        obstacle_center:
+          $ref: '#/properties/tasks/properties/obstacle_avoidance/properties/obstacle_center'
+        obstacle_radius:
+          $ref: '#/properties/tasks/properties/obstacle_avoidance/properties/obstacle_radius'
+        alpha:
+          $ref: '#/properties/tasks/properties/obstacle_avoidance/properties/alpha'
+        d_thresh:
+          $ref: '#/properties/tasks/properties/obstacle_avoidance/properties/d_thresh'
+        reward:
+          $ref: '#/properties/tasks/properties/obstacle_avoidance/properties/reward'
+        penalty_from:
+          $ref: '#/properties/tasks/properties/obstacle_avoidance/properties/penalty_from'
+        train_spawn_std:
+          $ref: '#/properties/tasks/properties/obstacle_avoidance/properties/train_spawn_std'
+        eval_max_steps:
+          $ref: '#/properties/tasks/properties/obstacle_avoidance/properties/eval_max_steps'
+        obs_frame:
+          $ref: '#/properties/tasks/properties/obstacle_avoidance/properties/obs_frame'
+        index_feature:
+          $ref: '#/properties/tasks/properties/obstacle_avoidance/properties/index_feature'
+        tasks:
+          type: object
+          additionalProperties: false
+          description: per-task overrides of task keys
+          properties:
+            go_to_position:
+              type: object
+              additionalProperties: false
+              properties:
+                goal:
+                  $ref: '#/properties/tasks/properties/obstacle_avoidance/properties/goal'
+                spawn_center:
+                  $ref: '#/properties/tasks/properties/obstacle_avoidance/properties/spawn_center'
+                spawn_std:
+                  $ref: '#/properties/tasks/properties/obstacle_avoidance/properties/spawn_std'
+                spacing:
+                  $ref: '#/properties/tasks/properties/obstacle_avoidance/properties/spacing'
+                obstacle_center:
+                  $ref: '#/properties/tasks/properties/obstacle_avoidance/properties/obstacle_center'
+                obstacle_radius:
+                  $ref: '#/properties/tasks/properties/obstacle_avoidance/properties/obstacle_radius'
+                alpha:
+                  $ref: '#/properties/tasks/properties/obstacle_avoidance/properties/alpha'
+                d_thresh:
+                  $ref: '#/properties/tasks/properties/obstacle_avoidance/properties/d_thresh'
+                reward:
+                  $ref: '#/properties/tasks/properties/obstacle_avoidance/properties/reward'
+                penalty_from:
+                  $ref: '#/properties/tasks/properties/obstacle_avoidance/properties/penalty_from'
+                train_spawn_std:
+                  $ref: '#/properties/tasks/properties/obstacle_avoidance/properties/train_spawn_std'
+                eval_max_steps:
+                  $ref: '#/properties/tasks/properties/obstacle_avoidance/properties/eval_max_steps'
+                obs_frame:
+                  $ref: '#/properties/tasks/properties/obstacle_avoidance/properties/obs_frame'
+                index_feature:
+                  $ref: '#/properties/tasks/properties/obstacle_avoidance/properties/index_feature'
+            obstacle_avoidance:
+              type: object
+              additionalProperties: false
+              properties:
+                goal:
+                  $ref: '#/properties/tasks/properties/obstacle_avoidance/properties/goal'
+                spawn_center:
+                  $ref: '#/properties/tasks/properties/obstacle_avoidance/properties/spawn_center'
+                spawn_std:
+                  $ref: '#/properties/tasks/properties/obstacle_avoidance/properties/spawn_std'
+                spacing:
+                  $ref: '#/properties/tasks/properties/obstacle_avoidance/properties/spacing'
+                obstacle_center:
+                  $ref: '#/properties/tasks/properties/obstacle_avoidance/properties/obstacle_center'
+                obstacle_radius:
+                  $ref: '#/properties/tasks/properties/obstacle_avoidance/properties/obstacle_radius'
+                alpha:
+                  $ref: '#/properties/tasks/properties/obstacle_avoidance/properties/alpha'
+                d_thresh:
+                  $ref: '#/properties/tasks/properties/obstacle_avoidance/properties/d_thresh'
+                reward:
+                  $ref: '#/properties/tasks/properties/obstacle_avoidance/properties/reward'
+                penalty_from:
+                  $ref: '#/properties/tasks/properties/obstacle_avoidance/properties/penalty_from'
+                train_spawn_std:
+                  $ref: '#/properties/tasks/properties/obstacle_avoidance/properties/train_spawn_std'
+                eval_max_steps:
+                  $ref: '#/properties/tasks/properties/obstacle_avoidance/properties/eval_max_steps'
+                obs_frame:
+                  $ref: '#/properties/tasks/properties/obstacle_avoidance/properties/obs_frame'
+                index_feature:
+                  $ref: '#/properties/tasks/properties/obstacle_avoidance/properties/index_feature'
   ablations:
     type: object
     additionalProperties: false
