@@ -2,6 +2,8 @@
 # Defaults are the paper's Table 2; every choice the paper leaves open is in
 # docs/DEVIATIONS.md. Validated by workflow/schemas/config.schema.yaml.
 
+results: results           # directory every output of the DAG is written under
+
 study:
   tasks: [go_to_position, obstacle_avoidance]  # the two VMAS tasks of Section 5.1
   seeds: [0, 1, 2, 3, 4, 5, 6, 7]               # training seeds (paper: 8 seeds, Fig. 5)

@@ -19,7 +19,7 @@ if config["train"]["compile"]:
 
     check_compiler()  # a missing C++ compiler fails here, not in the first train job
 
-RESULTS = "results"
+RESULTS = config["results"]  # every output lives under this directory (a profile can move it)
 
 wildcard_constraints:
     task="|".join(STUDY.tasks),
@@ -145,6 +145,9 @@ REPORT_TEXT = {
     "provenance": f"{RESULTS}/report/provenance.rst",
 }
 CAPTION_FACTS = [f"{RESULTS}/report/captions/{name}.rst" for name in FIGURE_NAMES]
+SUMMARY_TABLE = f"{RESULTS}/tables/protocol.parquet"
+SUMMARY_RST = f"{RESULTS}/report/protocol.rst"
+SUMMARY_VARIANTS = [*STUDY.variants, *STUDY.baselines]
 CLAIMS = f"{RESULTS}/stats/claims.parquet"
 CLAIMS_DETAIL = f"{RESULTS}/stats/claims_detail.parquet"
 MANIFEST = f"{RESULTS}/MANIFEST.tsv"
@@ -170,6 +173,7 @@ def manifest_entries():
     entries.update({path: "train" for path in train_targets("curve.parquet")})
     entries.update({path: "ablation_group" for path in ablation_targets()})
     entries[RESOLVED_CONFIG] = "resolved_config"
+    entries.update({SUMMARY_TABLE: "summary_table", SUMMARY_RST: "summary_table"})
     entries.update({CLAIMS: "stats_claims", CLAIMS_DETAIL: "stats_claims"})
     for name in FIGURE_NAMES:
         entries.update({path: f"figure_{name}" for path in figure_files(name)})

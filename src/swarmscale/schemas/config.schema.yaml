@@ -7,6 +7,7 @@ description: Every key is documented in config/config.yaml. additionalProperties
 type: object
 additionalProperties: false
 required:
+- results
 - study
 - env
 - tasks
@@ -18,6 +19,10 @@ required:
 - bench
 - report
 properties:
+  results:
+    type: string
+    minLength: 1
+    description: directory every output of the DAG is written under
   study:
     type: object
     additionalProperties: false
