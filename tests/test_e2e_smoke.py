@@ -2,11 +2,9 @@
 
 from __future__ import annotations
 
-import json
 import re
 from pathlib import Path
 
-import jsonschema
 import pandas as pd
 import pyarrow.parquet as pq
 import pytest
@@ -99,18 +97,19 @@ def test_tables_read_back(smoke_run):
         assert ev[col].notna().all() and tr[col].notna().all()
 
 
-def test_mcap_files_validate(smoke_run):
+def test_mcap_files_decode_with_the_official_schemas(smoke_run):
+    from mcap_protobuf.decoder import DecoderFactory
+
     files = sorted((smoke_run / "results/eval").rglob("trajectories.mcap"))
     assert files
     with files[0].open("rb") as fh:
-        reader = make_reader(fh)
+        reader = make_reader(fh, decoder_factories=[DecoderFactory()])
         summary = reader.get_summary()
-        schemas = {s.id: json.loads(s.data) for s in summary.schemas.values()}
         names = {s.name for s in summary.schemas.values()}
-        assert "foxglove.SceneUpdate" in names
+        assert names == {"foxglove.SceneUpdate", "foxglove.PosesInFrame"}
         count = 0
-        for schema, _channel, message in reader.iter_messages():
-            jsonschema.validate(json.loads(message.data), schemas[schema.id])
+        for _schema, _channel, _message, msg in reader.iter_decoded_messages():
+            assert type(msg).__name__ in ("SceneUpdate", "PosesInFrame")
             count += 1
         assert count == sum(summary.statistics.channel_message_counts.values()) > 0
         assert any(m.name for m in reader.iter_metadata())
