@@ -67,6 +67,32 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_view(args: argparse.Namespace) -> int:
+    import torch
+
+    from swarmscale.evaluate import episode_seeds, resolve_policy, rollout
+    from swarmscale.viewer import stream
+
+    study = _study(args)
+    if args.n < 2:
+        raise ConfigError(f"--n: a swarm needs at least 2 agents, got {args.n}")
+    if args.episodes < 1:
+        raise ConfigError(f"--episodes: must be >= 1, got {args.episodes}")
+    policy, run, _ = resolve_policy(study, args.task, args.variant, args.seed, args.policy)
+    task = study.task_config(args.task, args.variant).for_evaluation()
+    torch.set_num_threads(1)
+    positions, _ = rollout(policy, task, args.n, episode_seeds(study.evaluate.seed, args.episodes),
+                           run.model.k)
+    sent = stream(
+        positions.numpy(), dt=task.dt, agent_radius=task.agent_radius, goal=task.goal,
+        goal_radius=study.evaluate.goal_radius, obstacle_center=task.obstacle_center,
+        obstacle_radius=task.obstacle_radius, port=args.port, speed=args.speed,
+        loops=args.loops, on_start=lambda url: print(f"open {url}", flush=True),
+    )
+    print(f"streamed {sent} steps")
+    return 0
+
+
 def _cmd_bench(args: argparse.Namespace, rest: list[str]) -> int:
     module = importlib.import_module(BENCHES[args.name])
     return int(module.main(rest) or 0)
@@ -94,6 +120,18 @@ def build_parser() -> argparse.ArgumentParser:
             p.add_argument("--n", type=int, required=True, help="swarm size N")
             p.add_argument("--policy", default=None, help="policy.pt (not for baselines)")
 
+    p = sub.add_parser("view", help="stream greedy episodes live to the Foxglove app")
+    _add_config(p)
+    p.add_argument("--task", required=True)
+    p.add_argument("--variant", default="dgql")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--n", type=int, default=20, help="swarm size N")
+    p.add_argument("--policy", default=None, help="policy.pt (not for baselines)")
+    p.add_argument("--episodes", type=int, default=4, help="episodes to play (evaluation seeds)")
+    p.add_argument("--port", type=int, default=8765, help="WebSocket port (0: any free port)")
+    p.add_argument("--speed", type=float, default=1.0, help="playback speed (inf: no pauses)")
+    p.add_argument("--loops", type=int, default=0, help="times to play (0: until Ctrl-C)")
+
     p = sub.add_parser("bench", help="benchmarks: train | eval | cost (extra args pass through)")
     p.add_argument("name", choices=sorted(BENCHES))
     return parser
@@ -113,12 +151,20 @@ def main(argv: list[str] | None = None) -> int:
     try:
         if args.command == "bench":
             return _cmd_bench(args, rest)
-        return {"validate": _cmd_validate, "train": _cmd_train, "evaluate": _cmd_evaluate}[
-            args.command
-        ](args)
+        return {"validate": _cmd_validate, "train": _cmd_train, "evaluate": _cmd_evaluate,
+                "view": _cmd_view}[args.command](args)
     except ConfigError as err:
         print(f"swarmscale: error: {err}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:
+        return 130
+    except Exception as err:  # a bad checkpoint is an input error too; import torch only then
+        from swarmscale.checkpoint import CheckpointError
+
+        if isinstance(err, CheckpointError):
+            print(f"swarmscale: error: {err}", file=sys.stderr)
+            return 2
+        raise
 
 
 if __name__ == "__main__":

@@ -40,7 +40,7 @@ from __future__ import annotations
 import colorsys
 import json
 import os
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterator, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -78,6 +78,8 @@ __all__ = [
     "METADATA_NAME",
     "episode_time_ns",
     "episode_step",
+    "checked_positions",
+    "scene_messages",
     "write_trajectories",
     "read_metadata",
     "read_episode",
@@ -150,6 +152,64 @@ def _static_entities(
     return entities
 
 
+def scene_messages(
+    positions: np.ndarray,
+    *,
+    dt: float,
+    agent_radius: float,
+    goal: Sequence[float],
+    goal_radius: float,
+    obstacle_center: Sequence[float] | None,
+    obstacle_radius: float,
+) -> Iterator[tuple[int, SceneUpdate, PosesInFrame]]:
+    """Every step's messages, in timeline order: ``(log_time_ns, scene, state)``.
+
+    The one place the scene is drawn: :func:`write_trajectories` records these
+    messages and :mod:`swarmscale.viewer` streams them live.
+
+    Shapes:
+        positions: (T + 1, B, N, 2), already validated and rounded
+    """
+    steps, episodes, n = positions.shape[0] - 1, positions.shape[1], positions.shape[2]
+    diameter = 2 * agent_radius
+    size = Vector3(x=diameter, y=diameter, z=diameter)
+    colors = [_agent_color(i, n) for i in range(n)]
+    trail_colors = [_agent_color(i, n, 0.5) for i in range(n)]
+    for e in range(episodes):
+        xs, ys = positions[:, e, :, 0].tolist(), positions[:, e, :, 1].tolist()
+        for t in range(steps + 1):
+            ns = episode_time_ns(e, t, steps, dt)
+            stamp = _stamp(ns)
+            poses = [_pose(x, y) for x, y in zip(xs[t], ys[t], strict=True)]
+            agents = SceneEntity(timestamp=stamp, frame_id=FRAME, id="agents", spheres=[
+                SpherePrimitive(pose=p, size=size, color=c)
+                for p, c in zip(poses, colors, strict=True)])
+            if t == 0:  # a new episode: clear the last one, draw its static scene
+                update = SceneUpdate(
+                    deletions=[SceneEntityDeletion(
+                        timestamp=stamp, type=SceneEntityDeletionType.All, id="")],
+                    entities=[agents, *_static_entities(
+                        stamp, xs, ys, trail_colors, goal, goal_radius, obstacle_center,
+                        obstacle_radius, diameter)])
+            else:
+                update = SceneUpdate(entities=[agents])
+            yield ns, update, PosesInFrame(timestamp=stamp, frame_id=FRAME, poses=poses)
+
+
+def checked_positions(positions: np.ndarray) -> np.ndarray:
+    """Positions (T + 1, B, N, 2) as float64 rounded to 1e-6 m, after checking them.
+
+    Raises:
+        ValueError: On a bad shape or non-finite values.
+    """
+    pos = np.round(np.asarray(positions, dtype=np.float64), 6)
+    if pos.ndim != 4 or pos.shape[-1] != 2:
+        raise ValueError(f"positions: expected (T + 1, B, N, 2), got {pos.shape}")
+    if not np.isfinite(pos).all():
+        raise ValueError("positions: non-finite values cannot be written")
+    return pos
+
+
 def write_trajectories(
     path: str | Path,
     positions: np.ndarray,
@@ -186,11 +246,7 @@ def write_trajectories(
         ValueError: On a bad shape or non-finite positions (nothing written).
     """
     path = Path(path)
-    pos = np.round(np.asarray(positions, dtype=np.float64), 6)
-    if pos.ndim != 4 or pos.shape[-1] != 2:
-        raise ValueError(f"positions: expected (T + 1, B, N, 2), got {pos.shape}")
-    if not np.isfinite(pos).all():
-        raise ValueError("positions: non-finite values cannot be written")
+    pos = checked_positions(positions)
     steps, episodes, n = pos.shape[0] - 1, pos.shape[1], pos.shape[2]
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
@@ -201,10 +257,6 @@ def write_trajectories(
         "log_time_ns": "(episode * (T + 1 + gap) + step) * dt * 1e9",
         "T": steps, "gap": EPISODE_GAP_STEPS, "dt": dt, "episodes": episodes, "n_agents": n,
     })
-    diameter = 2 * agent_radius
-    size = Vector3(x=diameter, y=diameter, z=diameter)
-    colors = [_agent_color(i, n) for i in range(n)]
-    trail_colors = [_agent_color(i, n, 0.5) for i in range(n)]
     # a context of its own: the file gets exactly these channels, whatever else logs
     ctx = foxglove.Context()
     options = MCAPWriteOptions(profile="", compression_threads=0)  # single-threaded: same bytes
@@ -215,27 +267,11 @@ def write_trajectories(
             scene = SceneUpdateChannel(SCENE_TOPIC, context=ctx)
             state = PosesInFrameChannel(STATE_TOPIC, context=ctx)
             writer.write_metadata(METADATA_NAME, meta)
-            for e in range(episodes):
-                xs, ys = pos[:, e, :, 0].tolist(), pos[:, e, :, 1].tolist()
-                for t in range(steps + 1):
-                    ns = episode_time_ns(e, t, steps, dt)
-                    stamp = _stamp(ns)
-                    poses = [_pose(x, y) for x, y in zip(xs[t], ys[t], strict=True)]
-                    agents = SceneEntity(timestamp=stamp, frame_id=FRAME, id="agents", spheres=[
-                        SpherePrimitive(pose=p, size=size, color=c)
-                        for p, c in zip(poses, colors, strict=True)])
-                    if t == 0:  # a new episode: clear the last one, draw its static scene
-                        update = SceneUpdate(
-                            deletions=[SceneEntityDeletion(
-                                timestamp=stamp, type=SceneEntityDeletionType.All, id="")],
-                            entities=[agents, *_static_entities(
-                                stamp, xs, ys, trail_colors, goal, goal_radius,
-                                obstacle_center, obstacle_radius, diameter)])
-                    else:
-                        update = SceneUpdate(entities=[agents])
-                    scene.log(update, log_time=ns)
-                    state.log(PosesInFrame(timestamp=stamp, frame_id=FRAME, poses=poses),
-                              log_time=ns)
+            for ns, update, poses in scene_messages(
+                    pos, dt=dt, agent_radius=agent_radius, goal=goal, goal_radius=goal_radius,
+                    obstacle_center=obstacle_center, obstacle_radius=obstacle_radius):
+                scene.log(update, log_time=ns)
+                state.log(poses, log_time=ns)
         finally:
             writer.close()
         os.replace(tmp, path)
