@@ -37,3 +37,25 @@ rule ablation_group:
         runtime=15,
     script:
         "../scripts/ablation.py"
+
+
+# Which paper-claim verdicts change when one choice (one ablation variant) is made another
+# way: the claims on the variant against the claims on dgql restricted to the same seeds.
+# Logic: swarmscale.sensitivity.
+rule verdict_sensitivity:
+    input:
+        train=TABLES["train"],
+        eval=TABLES["eval"],
+        claims=config["report"]["claims"],
+    output:
+        table=SENSITIVITY_TABLE,
+        rst=SENSITIVITY_RST,
+    log:
+        f"{RESULTS}/logs/ablation/verdict_sensitivity.log",
+    benchmark:
+        f"{RESULTS}/benchmarks/ablation/verdict_sensitivity.tsv"
+    params:
+        groups={g: list(v) for g, v in STUDY.ablation_groups.items()},
+    threads: 1
+    script:
+        "../scripts/verdict_sensitivity.py"

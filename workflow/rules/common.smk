@@ -146,6 +146,8 @@ REPORT_TEXT = {
     "provenance": f"{RESULTS}/report/provenance.rst",
 }
 CAPTION_FACTS = [f"{RESULTS}/report/captions/{name}.rst" for name in FIGURE_NAMES]
+SENSITIVITY_TABLE = f"{RESULTS}/stats/sensitivity.parquet"
+SENSITIVITY_RST = f"{RESULTS}/report/sensitivity.rst"
 SUMMARY_TABLE = f"{RESULTS}/tables/protocol.parquet"
 SUMMARY_RST = f"{RESULTS}/report/protocol.rst"
 SUMMARY_VARIANTS = [*STUDY.variants, *STUDY.baselines]
@@ -175,6 +177,8 @@ def manifest_entries():
     entries.update({path: "ablation_group" for path in ablation_targets()})
     entries[RESOLVED_CONFIG] = "resolved_config"
     entries.update({SUMMARY_TABLE: "summary_table", SUMMARY_RST: "summary_table"})
+    entries.update({SENSITIVITY_TABLE: "verdict_sensitivity",
+                    SENSITIVITY_RST: "verdict_sensitivity"})
     entries.update({CLAIMS: "stats_claims", CLAIMS_DETAIL: "stats_claims"})
     for name in FIGURE_NAMES:
         entries.update({path: f"figure_{name}" for path in figure_files(name)})
