@@ -223,7 +223,7 @@ class Trainer:
     def _env(self, n: int, num: int) -> SwarmEnv:
         key = (n, num)
         if key not in self._envs:
-            self._envs[key] = ForceSwarmEnv(self.run.task, n, num)
+            self._envs[key] = ForceSwarmEnv(self.run.task.for_training(), n, num)
         return self._envs[key]
 
     def _draw_n(self) -> int:
@@ -345,8 +345,8 @@ class Trainer:
             next_nbr = knn_neighbours(next_obs[..., :2].reshape(-1, n, 2), k).view(
                 s_count, per, n, -1)
             r_tr = reward[:, :nb]
-            learn_r = r_tr if cfg.reward == "individual" else r_tr.sum(-1, keepdim=True).expand(
-                s_count, nb, n)
+            shared = self.run.task.reward == "shared"  # every agent learns the swarm's sum
+            learn_r = r_tr.sum(-1, keepdim=True).expand(s_count, nb, n) if shared else r_tr
             self.replay.add(obs[:, :nb], actions[:, :nb], learn_r, next_obs[:, :nb],
                             nbr[:, :nb], next_nbr[:, :nb])
             self.env_steps += nb
@@ -367,7 +367,9 @@ class Trainer:
             obs, nbr = next_obs, next_nbr
         val = None
         if nv:
-            dist = goal_distance(obs[:, nb:, :, :2], self.goal).mean(dim=(1, 2))
+            # positions, not the observation: a goal-centred obs_frame moves obs[..., :2]
+            pos = env.positions().view(s_count, per, n, 2)
+            dist = goal_distance(pos[:, nb:], self.goal).mean(dim=(1, 2))
             val = (val_ret.mean(dim=1), dist)
         return returns, losses, val
 
@@ -392,7 +394,7 @@ class Trainer:
             obs, reward = env.step(act.reshape(s_count * v, n))
             obs, reward = obs.view(s_count, v, n, -1), reward.view(s_count, v, n)
             ret += reward.sum(-1)
-        dist = goal_distance(obs[..., :2], self.goal).mean(dim=(1, 2))
+        dist = goal_distance(env.positions().view(s_count, v, n, 2), self.goal).mean(dim=(1, 2))
         return ret.mean(dim=1), dist
 
     # ------------------------------------------------------------------ the run

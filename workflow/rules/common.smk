@@ -19,7 +19,7 @@ if config["train"]["compile"]:
 
     check_compiler()  # a missing C++ compiler fails here, not in the first train job
 
-RESULTS = "results"
+RESULTS = config["results"]  # every output lives under this directory (a profile can move it)
 
 wildcard_constraints:
     task="|".join(STUDY.tasks),
@@ -174,6 +174,11 @@ REPORT_TEXT = {
     "provenance": f"{RESULTS}/report/provenance.rst",
 }
 CAPTION_FACTS = [f"{RESULTS}/report/captions/{name}.rst" for name in FIGURE_NAMES]
+SENSITIVITY_TABLE = f"{RESULTS}/stats/sensitivity.parquet"
+SENSITIVITY_RST = f"{RESULTS}/report/sensitivity.rst"
+SUMMARY_TABLE = f"{RESULTS}/tables/protocol.parquet"
+SUMMARY_RST = f"{RESULTS}/report/protocol.rst"
+SUMMARY_VARIANTS = [*STUDY.variants, *STUDY.baselines]
 CLAIMS = f"{RESULTS}/stats/claims.parquet"
 CLAIMS_DETAIL = f"{RESULTS}/stats/claims_detail.parquet"
 MANIFEST = f"{RESULTS}/MANIFEST.tsv"
@@ -200,6 +205,9 @@ def manifest_entries():
             entries[f"{train_dir(t, v, s)}/{name}"] = train_rule(v)
     entries.update({path: "ablation_group" for path in ablation_targets()})
     entries[RESOLVED_CONFIG] = "resolved_config"
+    entries.update({SUMMARY_TABLE: "summary_table", SUMMARY_RST: "summary_table"})
+    entries.update({SENSITIVITY_TABLE: "verdict_sensitivity",
+                    SENSITIVITY_RST: "verdict_sensitivity"})
     entries.update({CLAIMS: "stats_claims", CLAIMS_DETAIL: "stats_claims"})
     for name in FIGURE_NAMES:
         entries.update({path: f"figure_{name}" for path in figure_files(name)})
