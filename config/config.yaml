@@ -56,6 +56,8 @@ model:                     # graph Q-network (Section 5.2)
   activation: relu         # non-linearity after message passing (paper: unstated)
   self_loops: true         # a node also sees its own embedding (paper: unstated)
   k: 5                     # neighbours per agent, k-NN recomputed every step (paper: 5)
+  train_graph: knn         # graph of training and validation: knn (paper) | complete (authors: all others + (0, 0))
+  test_graph: knn          # graph of evaluation: knn (paper, decentralised) | authors (k nearest incl. self, both directions)
   n_obs: 6                 # observation [x, y, vx, vy, gx, gy] (paper); 7 with tasks.*.index_feature
   n_actions: 9             # discrete translations (paper: 9)
 
@@ -68,10 +70,12 @@ train:                     # DGQL, Algorithm 1
   buffer_capacity: 1000000 # replay capacity in swarm transitions (paper: 1e6)
   batch_size: 32           # transitions per gradient step (paper: 32)
   gamma: 0.99              # discount (paper: 0.99)
-  target_update: 200       # hard target update every C gradient steps (paper: 200)
+  target_update: 200       # hard target update every C steps (paper: 200)
+  target_update_unit: grad_steps  # what C counts: grad_steps (paper, our reading) | env_steps (authors: global counter)
   eps_start: 1.0           # epsilon_0 (paper: 1)
   eps_min: 0.01            # epsilon_min (paper: 0.01)
   eps_decay: 0.001         # lambda in epsilon = max(eps_min, eps_start exp(-lambda episode)) (paper: 1e-3)
+  eps_lag: 0               # episode e uses epsilon(e - eps_lag) (authors: 1, decayed after each episode)
   exploration: per_agent   # epsilon draw per agent (paper) or joint for the swarm
   grad_clip: null          # gradient-norm clip (paper: none)
   learning_starts: 32      # transitions before the first gradient step (one batch)
@@ -79,6 +83,7 @@ train:                     # DGQL, Algorithm 1
   validate_every: 10       # greedy validation every this many episodes (paper: unstated)
   validation_episodes: 8   # validation episodes per round, fixed seeds (paper: unstated)
   validation_seed: 900000  # base seed of validation start states
+  checkpoint: best         # policy.pt: best validation return (paper) | final weights (authors)
   backend: dense           # learning-step forward: dense k-NN form (tested equal to PyG, faster) or pyg (reference, eager only)
   compile: true            # compile the learning step and forwards with torch inductor, every aggregator (needs a C++ compiler; false = eager)
 
@@ -105,13 +110,41 @@ variants:                  # name -> flat overrides of model/train keys (docs/AB
   sum: {aggregator: sum}   # plain sum message passing
   mlp: {aggregator: none}  # no message passing: each agent sees only its own observation
   scale_aware: {n_agents_range: [5, 15]}  # Section 6.1: training N drawn per episode batch
-  authors_code:            # settings of the authors' earlier public code (DESIGN.md)
-    reward: shared         # every agent learns from the swarm's summed reward
+  # the authors' protocol (config/authors_protocol.yaml), one component at a time
+  authors_reward:          # their rewards: collective Go-to-Position, surface-distance penalty zone
+    tasks:                 # per task
+      go_to_position: {reward: shared}                             # every agent learns the swarm sum
+      obstacle_avoidance: {penalty_from: surface, d_thresh: 1.0}   # 2.5 max(0, 1 - surface distance)
+  authors_learning:        # their learning loop: joint epsilon schedule, clipping, target, final weights
     exploration: joint     # one epsilon draw for the whole swarm
-    eps_start: 0.99        # epsilon = max(0.05, 0.99 exp(-0.01 episode))
-    eps_min: 0.05          # epsilon floor of that code
-    eps_decay: 0.01        # epsilon decay of that code
-    grad_clip: 1.0         # gradient-norm clipping of that code
+    eps_start: 0.99        # epsilon = max(0.05, 0.99 exp(-0.01 e)), applied after each episode
+    eps_min: 0.05          # epsilon floor
+    eps_decay: 0.01        # epsilon decay
+    eps_lag: 1             # decayed after each episode: episodes 0 and 1 use 0.99
+    grad_clip: 1.0         # gradient-norm clipping
+    target_update_unit: env_steps  # target copy every 200 environment steps (global counter)
+    checkpoint: final      # the weights after the last episode
+  authors_network:         # their network and graphs
+    self_loops: false      # GAT without added self-loops
+    dropout: 0.0           # no dropout
+    activation: tanh       # tanh after message passing
+    head_layers: 1         # one hidden layer in the head
+    index_feature: true    # the agent index as a 7th feature
+    n_obs: 7               # (so 7 inputs)
+    train_graph: complete  # fully connected training graph plus (0, 0)
+    test_graph: authors    # k nearest incl. self, both directions, plus (0, 0)
+  authors_world:           # their obstacle and training start (Obstacle Avoidance only)
+    tasks:                 # radius 0.05 (VMAS's default), one fixed training start, noise at test time
+      obstacle_avoidance: {obstacle_radius: 0.05, train_spawn_std: 0.0}  # (the obstacle task only)
+  # the paper protocol's open choices made the other way (the sensitivity group)
+  obstacle_r005:           # obstacle radius 0.05 instead of Table 2's 0.2
+    tasks: {obstacle_avoidance: {obstacle_radius: 0.05}}  # (the obstacle task only)
+  penalty_surface:         # the penalty zone measured from the surface, reaching 1 m (authors)
+    tasks: {obstacle_avoidance: {penalty_from: surface, d_thresh: 1.0}}  # (the obstacle task only)
+  head1: {head_layers: 1}  # one hidden layer in the head instead of two
+  goal_frame: {obs_frame: goal}  # goal-centred observations (the paper's "local frame")
+  no_self_loops: {self_loops: false}  # GAT without self-loops
+  tanh: {activation: tanh} # tanh instead of ReLU after message passing
 
 ablations:
   seeds: [0, 1, 2]         # training seeds of ablation variants (dgql reuses its main seeds)
@@ -121,8 +154,9 @@ ablations:
     aggregator: [dgql, gcn, sage, mean, max, sum]      # message-passing layer
     communication: [dgql, mlp]                         # does message passing earn its cost?
     scale: [dgql, scale_aware]                         # scale-aware training
-    protocol: [dgql, authors_code]                     # paper settings vs the authors' code
-  run: [neighbours, layers, aggregator, communication, scale, protocol]  # groups in the DAG
+    protocol: [dgql, authors_reward, authors_learning, authors_network, authors_world]  # the authors' protocol, by component
+    sensitivity: [dgql, obstacle_r005, penalty_surface, head1, goal_frame, no_self_loops, tanh]  # the paper's open choices
+  run: [neighbours, layers, aggregator, communication, scale, protocol, sensitivity]  # groups in the DAG
 
 bench:                     # Fig. 1 cost microbenchmarks (Section 4.3); base d, k, K come from model:
   n_agents: [10, 100, 1000, 10000, 100000]   # swarm sizes N of the N sweep

@@ -149,8 +149,12 @@ def test_run_config_roundtrip(paper_cfg):
 def test_jobs(paper_cfg):
     study = validate_config(paper_cfg)
     n_ablation = len(study.ablation_variants)
-    assert "dgql" not in study.ablation_variants and n_ablation == 13
-    assert len(study.train_jobs()) == 2 * 8 + 2 * n_ablation * 3
+    assert "dgql" not in study.ablation_variants and n_ablation == 22
+    # three variants change only the obstacle task: not trained for Go-to-Position
+    obstacle_only = {v for v in study.ablation_variants
+                     if not study.applies("go_to_position", v)}
+    assert obstacle_only == {"authors_world", "obstacle_r005", "penalty_surface"}
+    assert len(study.train_jobs()) == 2 * 8 + (2 * n_ablation - len(obstacle_only)) * 3
     # learned variants, then baselines with every main seed, at every size
     assert len(study.eval_jobs()) == 17 * len(study.train_jobs()) + 17 * 2 * 2 * 8
 
@@ -215,3 +219,38 @@ def test_index_feature_with_matching_n_obs(paper_cfg):
     cfg["variants"]["indexed"] = {"index_feature": True, "n_obs": 7}
     run = validate_config(cfg).run("go_to_position", "indexed", 0)
     assert run.task.n_obs == run.model.n_obs == 7
+
+
+def test_no_two_variants_of_a_group_are_the_same_experiment(paper_cfg):
+    """Every pair in every ablation group differs: in its config, and where only the network
+    differs, in the function it computes (Q-values on one input, matched init seed).
+
+    SAGEConv(aggr="mean") and GraphConv(aggr="mean") were one function under two names.
+    """
+    import torch
+
+    from swarmscale.model import GraphQNetwork
+
+    study = validate_config(paper_cfg)
+    from swarmscale.graph import knn_edge_index
+
+    obs = torch.randn(2, 12, 7)  # more agents than any k: k1, k3, k5, k8 see different graphs
+    for group, variants in study.ablation_groups.items():
+        for task in study.tasks:
+            runs = {v: study.run(task, v, 0) for v in variants if study.applies(task, v)}
+            q = {}
+            for v, run in runs.items():
+                torch.manual_seed(0)
+                net = GraphQNetwork(run.model).eval()
+                x = obs[..., :run.model.n_obs]
+                with torch.no_grad():
+                    q[v] = net(x.reshape(-1, x.shape[-1]), knn_edge_index(x[..., :2], run.model.k))
+            names = list(runs)
+            for i, a in enumerate(names):
+                for b in names[i + 1:]:
+                    ra, rb = runs[a], runs[b]
+                    assert (ra.task, ra.model, ra.train) != (rb.task, rb.model, rb.train), (
+                        f"{group}/{task}: {a} and {b} are the same config")
+                    if ra.model != rb.model and (ra.task, ra.train) == (rb.task, rb.train):
+                        assert not torch.allclose(q[a], q[b]), (
+                            f"{group}/{task}: {a} and {b} compute the same function")

@@ -104,3 +104,30 @@ def test_layer_without_dense_form_is_named():
     wide.convs[0] = GATConv(6, 32, heads=2, concat=False)
     with pytest.raises(NoDenseFormError, match="heads=1"):
         dense_q(wide, torch.randn(1, 3, 6), torch.tensor([[[1], [0], [0]]]))
+
+
+@pytest.mark.parametrize("aggregator", AGGREGATORS)
+@pytest.mark.parametrize("self_loops", [True, False])
+def test_dense_matches_pyg_on_the_padded_complete_graph(aggregator, self_loops):
+    """The authors' training graph: in-degrees N and N - 1, PAD slots masked in every form."""
+    from swarmscale.graph import PAD, complete_neighbours, padded_to_edge_index
+
+    torch.manual_seed(1)
+    cfg = ModelConfig(aggregator=aggregator, layers=2, hidden=8, head_hidden=8, dropout=0.0,
+                      self_loops=self_loops, train_graph="complete", activation="tanh")
+    model = GraphQNetwork(cfg).eval()
+    b, n = 3, 5
+    obs = torch.randn(b, n, 6)
+    nbr = complete_neighbours(b, n)
+    assert (nbr == PAD).sum() == b * (n - 1) and nbr[0, 0, -1] == 0  # agent 0 hears itself
+    w = torch.randn(b, n, 9)
+    model.zero_grad()
+    q_ref = model(obs.reshape(b * n, 6), padded_to_edge_index(nbr)).view(b, n, -1)
+    (q_ref * w).sum().backward()
+    g_ref = {k: p.grad.clone() for k, p in model.named_parameters()}
+    model.zero_grad()
+    q = dense_q(model, obs, nbr)
+    (q * w).sum().backward()
+    torch.testing.assert_close(q, q_ref, atol=1e-5, rtol=1e-5)
+    for name, p in model.named_parameters():
+        torch.testing.assert_close(p.grad, g_ref[name], atol=1e-5, rtol=1e-5, msg=name)

@@ -38,3 +38,25 @@ def test_centralised_q_shape_and_eval_mode():
     q1 = centralised_q(model, obs, 5)
     q2 = centralised_q(model, obs, 5)
     assert q1.shape == (2, 10, 9) and torch.equal(q1, q2)
+
+
+def test_authors_test_graph_policy_and_dispatch():
+    from swarmscale.config import ModelConfig
+    from swarmscale.execute import AuthorsGraphPolicy, DecentralisedPolicy, execution_policy
+    from swarmscale.graph import authors_test_edge_index
+    from swarmscale.model import GraphQNetwork
+
+    torch.manual_seed(0)
+    cfg = ModelConfig(hidden=8, head_hidden=8, self_loops=False, test_graph="authors", n_obs=7)
+    model = GraphQNetwork(cfg)
+    policy = execution_policy(model)
+    assert isinstance(policy, AuthorsGraphPolicy)
+    assert isinstance(execution_policy(GraphQNetwork(ModelConfig(hidden=8))), DecentralisedPolicy)
+    obs = torch.randn(2, 6, 7)
+    with torch.no_grad():
+        edges = authors_test_edge_index(obs[..., :2], 5)
+        q = model.eval()(obs.reshape(12, 7), edges).view(2, 6, -1)
+    assert torch.equal(policy.act(obs, 5), q.argmax(-1))
+    # duplicates count: the authors' graph differs from the plain k-NN graph's answer
+    from swarmscale.execute import centralised_q
+    assert not torch.allclose(centralised_q(model, obs, 5), q)

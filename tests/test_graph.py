@@ -57,3 +57,43 @@ def test_bad_input():
         knn_neighbours(torch.rand(1, 1, 2), 3)
     with pytest.raises(ValueError, match=r"\(B, N, 2\)"):
         knn_neighbours(torch.rand(4, 2), 3)
+
+
+def test_complete_training_graph_with_the_extra_self_edge():
+    from swarmscale.graph import PAD, complete_neighbours, padded_to_edge_index
+
+    nbr = complete_neighbours(2, 4)
+    assert nbr.shape == (2, 4, 4)
+    assert nbr[1].tolist() == [[1, 2, 3, 0], [0, 2, 3, PAD], [0, 1, 3, PAD], [0, 1, 2, PAD]]
+    e = padded_to_edge_index(nbr)
+    assert e.shape == (2, 2 * (4 * 3 + 1))  # all ordered pairs i != j, plus (0, 0), per env
+    pairs = set(map(tuple, e.t().tolist()))
+    assert (0, 0) in pairs and (4, 4) in pairs and (1, 1) not in pairs and (5, 5) not in pairs
+    with pytest.raises(ValueError, match="at least 2"):
+        complete_neighbours(1, 1)
+
+
+def test_authors_test_graph_by_hand():
+    """Three agents on a line at x = 0, 1, 3 with k = 2 (self included, both directions)."""
+    from collections import Counter
+
+    from swarmscale.graph import authors_test_edge_index
+
+    pos = torch.tensor([[[0.0, 0.0], [1.0, 0.0], [3.0, 0.0]]])
+    e = authors_test_edge_index(pos, 2)
+    edges = Counter(map(tuple, e.t().tolist()))
+    assert sum(edges.values()) == 2 * 3 * 2 + 1
+    assert edges[(0, 0)] == 3  # a double self-loop plus the extra (0, 0)
+    assert edges[(1, 1)] == 2 and edges[(2, 2)] == 2  # double self-loops
+    assert edges[(1, 0)] == 2 and edges[(0, 1)] == 2 and edges[(2, 1)] == 1
+    assert edges[(1, 2)] == 1 and edges[(0, 2)] == 0 and edges[(2, 0)] == 0
+    indegree = Counter(dst for (_, dst), c in edges.items() for _ in range(c))
+    assert [indegree[i] for i in range(3)] == [5, 5, 3]
+
+
+def test_authors_test_graph_edge_count_n10_k5():
+    from swarmscale.graph import authors_test_edge_index
+
+    e = authors_test_edge_index(torch.rand(3, 10, 2), 5)
+    assert e.shape == (2, 3 * 101)  # 2 * N * k + 1 per environment
+    assert (e // 10)[0].tolist() == (e // 10)[1].tolist()  # no edge crosses environments

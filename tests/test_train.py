@@ -329,3 +329,65 @@ def test_go_to_position_learns(tmp_path):
             obs, _ = env.step(act)
         final[name] = goal_distance(obs[..., :2], goal).mean().item()
     assert final["greedy"] < 0.5 * final["random"], final
+
+
+def test_authors_epsilon_schedule():
+    """max(0.05, 0.99 exp(-0.01 e)) applied after each episode: lagged by one episode."""
+    cfg = TrainConfig(eps_start=0.99, eps_min=0.05, eps_decay=0.01, eps_lag=1,
+                      exploration="joint")
+    assert cfg.epsilon(0) == 0.99 and cfg.epsilon(1) == 0.99
+    assert cfg.epsilon(10) == pytest.approx(0.99 * math.exp(-0.09))
+    assert cfg.epsilon(299) == pytest.approx(0.99 * math.exp(-2.98))  # still above the floor
+    assert cfg.epsilon(300) == 0.05  # the floor from episode 300 on
+    assert TrainConfig().epsilon(0) == 1.0  # the paper's schedule is not lagged
+    with pytest.raises(ValueError, match="eps_lag"):
+        TrainConfig(eps_lag=-1)
+
+
+def test_target_copy_every_c_environment_steps(monkeypatch):
+    """The authors' target update counts environment steps of the whole run."""
+    from swarmscale.step import SeedLearner
+
+    syncs = []
+    real = SeedLearner.sync_target
+    monkeypatch.setattr(SeedLearner, "sync_target", lambda self: (syncs.append(1), real(self)))
+    run = tiny_run(target_update=5, target_update_unit="env_steps")  # 4 episodes x 8 steps
+    Trainer(run).fit()
+    # env steps advance by num_envs = 2: 32 in all, boundaries 5, 10, ..., 30 crossed once each
+    assert len(syncs) == 6
+    syncs.clear()
+    trainer = Trainer(tiny_run(target_update=5))  # gradient steps: one per collected env step
+    trainer.fit()
+    assert len(syncs) == trainer.grad_steps // 5
+
+
+def test_final_checkpoint_keeps_the_last_weights(tmp_path):
+    run = tiny_run(episodes=4, checkpoint="final")
+    _train(tmp_path, "final", run)
+    model, _, meta = load_policy(tmp_path / "final" / "policy.pt")
+    assert meta["best_episode"] == 3 and meta["extra"]["checkpoint"] == "final"
+    (result,) = Trainer(run).fit()  # the same eager run again: its last and best weights
+    saved = model.state_dict()
+    assert all(torch.equal(saved[k], v) for k, v in result.final_state.items())
+    _train(tmp_path, "best", dataclasses.replace(run, train=dataclasses.replace(
+        run.train, checkpoint="best")))
+    best, _, meta_best = load_policy(tmp_path / "best" / "policy.pt")
+    assert all(torch.equal(best.state_dict()[k], v) for k, v in result.best_state.items())
+    assert meta_best["best_episode"] == result.best_episode
+
+
+@pytest.mark.parametrize("compile_", [False, True])
+def test_authors_network_and_graph_train(tmp_path, compile_):
+    """Complete training graph with the (0, 0) edge, agent-index feature, GAT without loops."""
+    # the obstacle task at the paper's widths: the graph on which torch 2.13's C++ outer-loop
+    # fusion fails (swarmscale.inductor compiles it again without that fusion)
+    task = TaskConfig(name="obstacle_avoidance", obstacle_center=(-0.1, 0.1), max_steps=8,
+                      index_feature=True, obstacle_radius=0.05, penalty_from="surface",
+                      d_thresh=1.0, train_spawn_std=0.0)
+    model = ModelConfig(head_layers=1, dropout=0.0, activation="tanh", self_loops=False,
+                        train_graph="complete", test_graph="authors", n_obs=7)
+    train_cfg = TrainConfig(episodes=4, n_agents=5, num_envs=1, validate_every=2,
+                            validation_episodes=2, target_update=5, compile=compile_,
+                            target_update_unit="env_steps", checkpoint="final", grad_clip=1.0)
+    out = _train(tmp_path, "authors", RunConfig(task, model, train_cfg, "dgql", 0))
+    assert out["grad_steps"] > 0 and math.isfinite(out["val_return"])

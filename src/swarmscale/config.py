@@ -188,6 +188,12 @@ class ModelConfig:
     """Whether a node also attends to / aggregates its own embedding (paper: unstated)."""
     k: int = 5
     """Neighbours per agent in the k-NN graph, recomputed every step (paper: 5)."""
+    train_graph: str = "knn"
+    """Graph of training and validation: knn (the paper) or complete (the authors' code: every
+    other agent, plus one (0, 0) edge, independent of positions)."""
+    test_graph: str = "knn"
+    """Graph of evaluation: knn (the paper, decentralised execution of Algorithm 2) or authors
+    (k nearest including self, every edge in both directions, plus (0, 0); duplicates count)."""
     n_obs: int = 6
     """Observation width [x, y, vx, vy, gx, gy] (fixed by the tasks)."""
     n_actions: int = 9
@@ -198,6 +204,10 @@ class ModelConfig:
             raise ConfigError(
                 f"aggregator: unknown aggregator {self.aggregator!r}; expected one of {AGGREGATORS}"
             )
+        if self.train_graph not in ("knn", "complete"):
+            raise ConfigError(f"train_graph: expected knn | complete, got {self.train_graph!r}")
+        if self.test_graph not in ("knn", "authors"):
+            raise ConfigError(f"test_graph: expected knn | authors, got {self.test_graph!r}")
         if self.activation not in ("relu", "tanh", "elu"):
             raise ConfigError(f"activation: unknown activation {self.activation!r}")
         for key in ("hidden", "layers", "head_hidden", "k", "n_obs", "n_actions"):
@@ -230,13 +240,19 @@ class TrainConfig:
     gamma: float = 0.99
     """Discount factor (paper: 0.99)."""
     target_update: int = 200
-    """Hard target-network update period in gradient steps (paper: 200)."""
+    """Hard target-network update period, in target_update_unit (paper: 200)."""
+    target_update_unit: str = "grad_steps"
+    """What target_update counts: grad_steps (gradient steps, our reading of the paper) or
+    env_steps (environment steps of the whole run, one global counter: the authors' code)."""
     eps_start: float = 1.0
     """epsilon_0 of epsilon = max(eps_min, eps_start * exp(-eps_decay * episode)) (paper: 1)."""
     eps_min: float = 0.01
     """epsilon_min (paper: 0.01)."""
     eps_decay: float = 1e-3
     """Decay rate lambda per episode (paper: 1e-3)."""
+    eps_lag: int = 0
+    """Episodes the schedule lags: episode e uses epsilon(e - eps_lag), eps_start before (the
+    authors' code decays after each episode, so its episodes 0 and 1 both use eps_start: 1)."""
     exploration: str = "per_agent"
     """epsilon-greedy draw: per_agent (paper) or joint (one draw for the whole swarm)."""
     grad_clip: float | None = None
@@ -251,6 +267,9 @@ class TrainConfig:
     """Greedy validation episodes per validation round (fixed seeds)."""
     validation_seed: int = 900_000
     """Base seed of the validation episodes' start states."""
+    checkpoint: str = "best"
+    """Weights saved as policy.pt: best (the best validation return, the paper) or final (the
+    weights after the last episode, the authors' code)."""
     backend: str = "dense"
     """Forward of the learning step: dense (k-NN gather form, tested equal to PyG) or pyg
     (the PyG layers, the reference; eager only, seed by seed)."""
@@ -279,6 +298,13 @@ class TrainConfig:
             raise ConfigError(f"lr: must be > 0, got {self.lr}")
         if not 0.0 <= self.eps_min <= self.eps_start <= 1.0:
             raise ConfigError("eps_min/eps_start: need 0 <= eps_min <= eps_start <= 1")
+        if self.target_update_unit not in ("grad_steps", "env_steps"):
+            raise ConfigError(f"target_update_unit: expected grad_steps | env_steps, got "
+                              f"{self.target_update_unit!r}")
+        if self.eps_lag < 0:
+            raise ConfigError(f"eps_lag: must be >= 0, got {self.eps_lag}")
+        if self.checkpoint not in ("best", "final"):
+            raise ConfigError(f"checkpoint: expected best | final, got {self.checkpoint!r}")
         if self.exploration not in ("per_agent", "joint"):
             raise ConfigError(f"exploration: unknown mode {self.exploration!r}")
         if self.backend not in ("pyg", "dense"):
@@ -291,10 +317,16 @@ class TrainConfig:
             raise ConfigError("learning_starts: must be >= batch_size")
 
     def epsilon(self, episode: int) -> float:
-        """Exploration rate of an episode: max(eps_min, eps_start * exp(-eps_decay * episode))."""
+        """Exploration rate of an episode: max(eps_min, eps_start exp(-eps_decay (e - eps_lag))).
+
+        Episodes before ``eps_lag`` use ``eps_start``.
+        """
         import math
 
-        return max(self.eps_min, self.eps_start * math.exp(-self.eps_decay * episode))
+        e = int(episode) - int(self.eps_lag)
+        if e < 0:
+            return self.eps_start
+        return max(self.eps_min, self.eps_start * math.exp(-self.eps_decay * e))
 
 
 @dataclass(frozen=True)
@@ -575,12 +607,29 @@ class StudyConfig:
                     seen.setdefault(name)
         return tuple(seen)
 
+    def applies(self, task: str, variant: str) -> bool:
+        """Whether an ablation variant changes anything for ``task``.
+
+        A variant whose overrides leave the task, model and training config of
+        ``task`` as the defaults (an obstacle setting, for Go-to-Position) would
+        only retrain the default policy under another name: it is not trained
+        or evaluated for that task. Main variants and baselines always apply.
+        """
+        if variant in self.variants or variant in BASELINES:
+            return True
+        run = self.run(task, variant, 0)
+        return (run.task, run.model, run.train) != (self.task_configs[task], self.model,
+                                                     self.train)
+
     def train_jobs(self) -> list[tuple[str, str, int]]:
-        """Every (task, variant, seed) to train: main variants x seeds, ablations x their seeds."""
+        """Every (task, variant, seed) to train: main variants x seeds, ablations x their seeds.
+
+        Ablation variants that change nothing for a task (:meth:`applies`) are left out there.
+        """
         jobs = [(t, v, s) for t in self.tasks for v in self.variants for s in self.seeds]
         jobs += [
             (t, v, s) for t in self.tasks for v in self.ablation_variants
-            for s in self.ablation_seeds
+            for s in self.ablation_seeds if self.applies(t, v)
         ]
         return jobs
 

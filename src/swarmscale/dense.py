@@ -25,7 +25,7 @@ aggregator   dense form (``x_j`` gathered through ``nbr``, slot by slot)
              softmax over the slots; ``sum_j alpha_ij z_j + b``
 ``gcn``      ``z = W h``; ``sum_{j in N(i) (+ i)} z_j / sqrt(deg_j deg_i) + b``
              with ``deg = kk (+ 1)``, the in-degree, equal for every k-NN node
-``sage``     ``lin_l(mean_j h_j) + lin_r(h_i)``
+``sage``     ``lin_l(max_j relu(lin(h_j))) + lin_r(h_i)`` (GraphSAGE-pool; also mean, sum)
 ``mean``     ``lin_rel(mean_j h_j) + lin_root(h_i)`` (``max``, ``sum`` alike)
 ``none``     ``Linear(h_i)``
 ===========  ==================================================================
@@ -102,7 +102,7 @@ def _sources(nbr: Tensor, self_loops: bool) -> Tensor:
     return torch.cat([nbr, own], dim=-1)
 
 
-def _gat(conv: GATConv, h: Tensor, nbr: Tensor) -> Tensor:
+def _gat(conv: GATConv, h: Tensor, nbr: Tensor, mask: Tensor | None = None) -> Tensor:
     if conv.heads != 1 or conv.lin is None or conv.res is not None or conv.lin_edge is not None:
         raise NoDenseFormError("gat: the dense form needs heads=1, a shared lin, no residual or "
                                "edge_dim")
@@ -112,59 +112,109 @@ def _gat(conv: GATConv, h: Tensor, nbr: Tensor) -> Tensor:
     a_src = (z * conv.att_src.view(-1)).sum(-1)  # (B, N)
     a_dst = (z * conv.att_dst.view(-1)).sum(-1)  # (B, N)
     src = _sources(nbr, conv.add_self_loops)  # (B, N, S)
-    logits = gather_neighbours(a_src.unsqueeze(-1), src).squeeze(-1) + a_dst.unsqueeze(-1)
-    alpha = torch.softmax(F.leaky_relu(logits, conv.negative_slope), dim=-1)  # (B, N, S)
+    logits = F.leaky_relu(
+        gather_neighbours(a_src.unsqueeze(-1), src).squeeze(-1) + a_dst.unsqueeze(-1),
+        conv.negative_slope)
+    if mask is not None:  # empty slots take no attention
+        logits = logits.masked_fill(~_sources_mask(mask, nbr, conv.add_self_loops),
+                                     float("-inf"))
+    alpha = torch.softmax(logits, dim=-1)  # (B, N, S)
     out = (alpha.unsqueeze(-1) * gather_neighbours(z, src)).sum(dim=2)
     if conv.bias is not None:
         out = out + conv.bias
     return out
 
 
-def _gcn(conv: GCNConv, h: Tensor, nbr: Tensor) -> Tensor:
+def _without_self(mask: Tensor, nbr: Tensor) -> Tensor:
+    """``mask`` with the slots that hold the node itself cleared.
+
+    PyG's ``add_self_loops`` removes existing self-loops before adding one per
+    node (the authors' extra ``(0, 0)`` edge among them); a padded list may
+    hold such a slot, a k-NN list never does.
+    """
+    own = torch.arange(nbr.shape[1], device=nbr.device).view(1, -1, 1)
+    return mask & (nbr != own)
+
+
+def _sources_mask(mask: Tensor, nbr: Tensor, self_loops: bool) -> Tensor:
+    """The validity of :func:`_sources`' slots: the neighbours', then the (valid) self slot."""
+    if not self_loops:
+        return mask
+    mask = _without_self(mask, nbr)
+    return torch.cat([mask, torch.ones_like(mask[..., :1])], dim=-1)
+
+
+def _gcn(conv: GCNConv, h: Tensor, nbr: Tensor, mask: Tensor | None = None) -> Tensor:
     if not conv.normalize or conv.improved:
         raise NoDenseFormError("gcn: the dense form needs normalize=True, improved=False")
     z = conv.lin(h)
-    agg = gather_neighbours(z, nbr).sum(dim=2)
-    deg = nbr.shape[-1]
-    if conv.add_self_loops:
-        agg = agg + z
-        deg += 1
-    out = agg / deg  # 1/sqrt(deg_j deg_i) with equal in-degrees
+    loops = int(conv.add_self_loops)
+    if mask is None:  # every k-NN node has the same in-degree
+        agg = gather_neighbours(z, nbr).sum(dim=2)
+        deg = nbr.shape[-1] + loops
+        if loops:
+            agg = agg + z
+        out = agg / deg  # 1/sqrt(deg_j deg_i) with equal in-degrees
+    else:  # in-degrees differ: 1/sqrt(deg_j deg_i) per edge, as PyG's gcn_norm
+        w = (_without_self(mask, nbr) if loops else mask).to(z.dtype)
+        deg = w.sum(-1) + loops  # (B, N) in-degree of each node
+        inv = deg.clamp(min=1).rsqrt()
+        w = w * gather_neighbours(inv.unsqueeze(-1), nbr).squeeze(-1) * inv.unsqueeze(-1)
+        out = (w.unsqueeze(-1) * gather_neighbours(z, nbr)).sum(dim=2)
+        if loops:
+            out = out + z * (inv * inv).unsqueeze(-1)
     if conv.bias is not None:
         out = out + conv.bias
     return out
 
 
-def _sage(conv: SAGEConv, h: Tensor, nbr: Tensor) -> Tensor:
-    if conv.project or conv.normalize or not conv.root_weight or str(conv.aggr) != "mean":
-        raise NoDenseFormError("sage: the dense form needs aggr=mean, root_weight, no project or "
+def _masked_mean(x: Tensor, mask: Tensor | None) -> Tensor:
+    """x: (B, N, kk, d) -> mean over the valid slots (B, N, d)."""
+    if mask is None:
+        return x.mean(dim=2)
+    w = mask.to(x.dtype).unsqueeze(-1)
+    return (x * w).sum(dim=2) / w.sum(dim=2).clamp(min=1)
+
+
+def _sage(conv: SAGEConv, h: Tensor, nbr: Tensor, mask: Tensor | None = None) -> Tensor:
+    aggr = str(conv.aggr)
+    if conv.normalize or not conv.root_weight or aggr not in _AGGRS:
+        raise NoDenseFormError("sage: the dense form needs aggr mean|max|sum, root_weight, no "
                                "normalize")
-    out = conv.lin_l(gather_neighbours(h, nbr).mean(dim=2))
+    src = F.relu(conv.lin(h)) if conv.project else h  # the pooling aggregator's projection
+    out = conv.lin_l(_reduce(aggr, gather_neighbours(src, nbr), mask))
     return out + conv.lin_r(h)
 
 
-_REDUCE: dict[str, Callable[[Tensor], Tensor]] = {
-    "mean": lambda t: t.mean(dim=2), "add": lambda t: t.sum(dim=2),
-    "sum": lambda t: t.sum(dim=2), "max": lambda t: t.amax(dim=2),
-}
+def _reduce(aggr: str, x: Tensor, mask: Tensor | None) -> Tensor:
+    """x: (B, N, kk, d) -> the aggregation over the valid slots (B, N, d)."""
+    if aggr == "mean":
+        return _masked_mean(x, mask)
+    if mask is not None:
+        fill = float("-inf") if aggr == "max" else 0.0
+        x = x.masked_fill(~mask.unsqueeze(-1), fill)
+    return x.amax(dim=2) if aggr == "max" else x.sum(dim=2)
 
 
-def _graph(conv: GraphConv, h: Tensor, nbr: Tensor) -> Tensor:
-    reduce = _REDUCE.get(str(conv.aggr))
-    if reduce is None:
-        raise NoDenseFormError(f"{conv.aggr}: GraphConv has no dense form for aggr {conv.aggr!r}")
-    out = conv.lin_rel(reduce(gather_neighbours(h, nbr)))
+_AGGRS = ("mean", "add", "sum", "max")
+
+
+def _graph(conv: GraphConv, h: Tensor, nbr: Tensor, mask: Tensor | None = None) -> Tensor:
+    aggr = str(conv.aggr)
+    if aggr not in _AGGRS:
+        raise NoDenseFormError(f"{aggr}: GraphConv has no dense form for aggr {aggr!r}")
+    out = conv.lin_rel(_reduce(aggr, gather_neighbours(h, nbr), mask))
     return out + conv.lin_root(h)
 
 
-def _linear(conv: nn.Linear, h: Tensor, nbr: Tensor) -> Tensor:
+def _linear(conv: nn.Linear, h: Tensor, nbr: Tensor, mask: Tensor | None = None) -> Tensor:
     return conv(h)
 
 
-DENSE_FORMS: dict[type, Callable[[nn.Module, Tensor, Tensor], Tensor]] = {
+DENSE_FORMS: dict[type, Callable[..., Tensor]] = {
     GATConv: _gat, GCNConv: _gcn, SAGEConv: _sage, GraphConv: _graph, nn.Linear: _linear,
 }
-"""Layer class -> its dense form ``(conv, h, nbr) -> out`` (exact class, no subclasses)."""
+"""Layer class -> its dense form ``(conv, h, nbr, mask=None) -> out`` (exact class only)."""
 
 DENSE_LAYERS = ("gat", "gcn", "sage", "mean", "max", "sum", "none")
 """Aggregators with a dense form here (all of :data:`swarmscale.config.AGGREGATORS`)."""
@@ -175,17 +225,18 @@ def _aggregator_name(model: nn.Module) -> str:
     return str(getattr(cfg, "aggregator", type(model).__name__))
 
 
-def dense_layer(conv: nn.Module, h: Tensor, nbr: Tensor) -> Tensor:
+def dense_layer(conv: nn.Module, h: Tensor, nbr: Tensor, mask: Tensor | None = None) -> Tensor:
     """One message-passing layer (before activation/dropout) in dense k-NN form.
 
     Args:
         conv: A layer built by :data:`swarmscale.model.CONV_REGISTRY` (its
             parameters are used as they are).
         h: Node embeddings per environment.
-        nbr: Neighbour indices within each environment (no self-index).
+        nbr: Neighbour indices within each environment (no PAD slots: clamp them).
+        mask: Which slots of ``nbr`` are edges (None: all of them).
 
     Shapes:
-        h: (B, N, d_in); nbr: (B, N, kk) int64 -> (B, N, d_out)
+        h: (B, N, d_in); nbr: (B, N, kk) int64; mask: (B, N, kk) bool -> (B, N, d_out)
 
     Raises:
         NoDenseFormError: The layer type or configuration has no dense form.
@@ -193,7 +244,7 @@ def dense_layer(conv: nn.Module, h: Tensor, nbr: Tensor) -> Tensor:
     form = DENSE_FORMS.get(type(conv))
     if form is None:
         raise NoDenseFormError(f"{type(conv).__name__}: no dense form for this layer type")
-    return form(conv, h, nbr)
+    return form(conv, h, nbr, mask)
 
 
 def dense_form_error(model: nn.Module) -> str | None:
@@ -214,12 +265,13 @@ def has_dense_form(model: nn.Module) -> bool:
 def dense_embed(
     model: nn.Module, x: Tensor, nbr: Tensor, masks: Sequence[Tensor] | None = None
 ) -> Tensor:
-    """Compute the final embeddings h^(K), as :meth:`GraphQNetwork.embed` on the k-NN graph.
+    """Compute the final embeddings h^(K), as :meth:`GraphQNetwork.embed` on the graph of ``nbr``.
 
     Args:
         model: A :class:`~swarmscale.model.GraphQNetwork`.
         x: Observations per environment.
-        nbr: Neighbour indices.
+        nbr: Neighbour indices; with a padded training graph (``train_graph``
+            not ``knn``) its :data:`swarmscale.graph.PAD` slots are masked.
         masks: Explicit dropout masks, one per layer, already scaled by
             ``1 / (1 - p)``; ``None`` applies ``model.dropout`` (identity in
             eval mode). With masks no random number is drawn here, which is
@@ -228,9 +280,13 @@ def dense_embed(
     Shapes:
         x: (B, N, n_obs); nbr: (B, N, kk); masks: K x (B, N, hidden) -> (B, N, hidden)
     """
+    slots = None
+    if getattr(getattr(model, "cfg", None), "train_graph", "knn") != "knn":
+        slots = nbr >= 0  # a padded list (graph.PAD = -1 marks an empty slot)
+        nbr = nbr.clamp(min=0)
     h = x
     for i, conv in enumerate(model.convs):
-        h = model.act(dense_layer(conv, h, nbr))
+        h = model.act(dense_layer(conv, h, nbr, slots))
         h = model.dropout(h) if masks is None else h * masks[i]
     return h
 

@@ -165,7 +165,7 @@ def resolve_policy(
     if variant not in study.variant_overrides:
         raise ConfigError(f"variant: unknown variant {variant!r}")
     from swarmscale.checkpoint import CheckpointError, load_policy
-    from swarmscale.execute import DecentralisedPolicy
+    from swarmscale.execute import execution_policy
 
     if not policy_path:
         raise CheckpointError(f"variant {variant!r} needs a checkpoint; policy_path is empty")
@@ -184,7 +184,7 @@ def resolve_policy(
         "policy_config_hash": meta.get("config_hash"),
         "best_episode": meta.get("best_episode"), "val_return": meta.get("val_return"),
     }
-    return DecentralisedPolicy(model), run, extra
+    return execution_policy(model), run, extra
 
 
 def identity(run: RunConfig) -> dict[str, Any]:

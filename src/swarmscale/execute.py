@@ -171,3 +171,47 @@ def centralised_actions(model: GraphQNetwork, obs: Tensor, k: int) -> Tensor:
         obs: (B, N, 6) -> actions (B, N) int64
     """
     return centralised_q(model, obs, k).argmax(dim=-1)
+
+
+class AuthorsGraphPolicy:
+    """Greedy actions on the authors' test graph (``model.test_graph: authors``).
+
+    The authors' code evaluated with a centrally built graph
+    (:func:`swarmscale.graph.authors_test_edge_index`: k nearest including
+    self, every edge in both directions, plus ``(0, 0)``), whose edges repeat
+    and whose in-degrees vary; the batched PyG forward on it is that
+    protocol's execution. It is not Algorithm 2: an agent's neighbours
+    include those that chose it, which it cannot sense alone.
+
+    Args:
+        model: The trained network (used in eval mode; its mode is restored).
+    """
+
+    def __init__(self, model: GraphQNetwork):
+        self.model = model
+
+    @torch.no_grad()
+    def act(self, obs: Tensor, k: int) -> Tensor:
+        """Greedy actions of every agent.
+
+        Shapes:
+            obs: (B, N, n_obs) -> actions (B, N) int64
+        """
+        from swarmscale.graph import authors_test_edge_index
+
+        model = self.model
+        was_training = model.training
+        model.eval()
+        try:
+            b, n, d = obs.shape
+            edge_index = authors_test_edge_index(obs[..., :2], k)
+            return model(obs.reshape(b * n, d), edge_index).view(b, n, -1).argmax(dim=-1)
+        finally:
+            model.train(was_training)
+
+
+def execution_policy(model: GraphQNetwork):
+    """The evaluation policy of a trained network: Algorithm 2 or the authors' test graph."""
+    if model.cfg.test_graph == "authors":
+        return AuthorsGraphPolicy(model)
+    return DecentralisedPolicy(model)

@@ -96,13 +96,48 @@ class ShapeCompiled:
 
         # fake inputs with a (static) shape env: as dynamo hands them to inductor, which
         # then uses its on-disk FX graph cache (a later job skips the C++ compile)
-        fake_mode = FakeTensorMode(shape_env=ShapeEnv())
-        fakes = [fake_mode.from_tensor(args[i], static_shapes=True) for i in present]
-        with torch.no_grad(), inductor_config.patch(compile_threads=1):  # a job owns 1 core
+        def trace_and_compile():
+            fake_mode = FakeTensorMode(shape_env=ShapeEnv())
+            fakes = [fake_mode.from_tensor(args[i], static_shapes=True) for i in present]
             with fake_mode:
                 graph = make_fx(bound)(*fakes)
-            compiled = inductor_compile(graph, fakes)
+            return inductor_compile(graph, fakes)
+
+        with torch.no_grad(), inductor_config.patch(compile_threads=1):  # a job owns 1 core
+            try:
+                compiled = trace_and_compile()
+            except Exception as err:  # only inductor's own codegen bug is retried
+                if "KeyError" not in f"{type(err).__name__}: {err}":
+                    raise
+                log.warning("%s: inductor's C++ outer-loop fusion failed (%s); compiling again "
+                            "without it", self.name, err)
+                with _WithoutOuterLoopFusion():  # a fresh trace: the failed one is spent
+                    compiled = trace_and_compile()
         self.cache[key] = compiled
         log.info("compiled %s for %s in %.1f s", self.name,
                  [k[0] for k in key if k is not None], time.perf_counter() - start)
         return compiled
+
+
+class _WithoutOuterLoopFusion:
+    """Disable inductor's C++ outer-loop fusion while compiling.
+
+    torch 2.13's ``CppScheduling.codegen_outer_loop_node`` raises ``KeyError``
+    on some graphs whose fused loops read a buffer through a masked softmax
+    (the padded GAT of ``train_graph: complete``): its local-buffer analysis
+    asks for a read of a buffer it has already removed. Without that fusion
+    (a performance pass only) the same graph compiles to the same maths.
+    """
+
+    def __enter__(self):
+        from torch._inductor.codegen.cpp import CppScheduling
+
+        self._saved = CppScheduling.can_fuse_vertical_outer_loop
+        CppScheduling.can_fuse_vertical_outer_loop = lambda self, node1, node2: False
+        return self
+
+    def __exit__(self, *exc):
+        from torch._inductor.codegen.cpp import CppScheduling
+
+        CppScheduling.can_fuse_vertical_outer_loop = self._saved
+        return False

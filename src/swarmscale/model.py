@@ -10,7 +10,9 @@ size, so the same weights run on any N (the zero-shot contract).
 ================  =========================================================
 ``gat``           ``GATConv(heads=1, add_self_loops=self_loops)`` (paper)
 ``gcn``           ``GCNConv(add_self_loops=self_loops)``
-``sage``          ``SAGEConv(aggr="mean")`` (root weight: always sees itself)
+``sage``          ``SAGEConv(aggr="max", project=True)``: GraphSAGE's pooling
+                  aggregator, ``W1 x_i + W2 max_j relu(P x_j + c)``
+                  (GraphSAGE-mean would equal ``mean``, i.e. GraphConv(mean))
 ``mean|max|sum``  ``GraphConv(aggr=...)``: ``W1 x_i + W2 AGG_j x_j``
 ``none``          ``Linear``: no communication (the ``mlp`` ablation)
 ================  =========================================================
@@ -35,7 +37,8 @@ def _gcn(cin: int, cout: int, cfg: ModelConfig) -> nn.Module:
 
 
 def _sage(cin: int, cout: int, cfg: ModelConfig) -> nn.Module:
-    return SAGEConv(cin, cout, aggr="mean")
+    # the pooling aggregator: SAGEConv(aggr="mean") is the same function as GraphConv(mean)
+    return SAGEConv(cin, cout, aggr="max", project=True)
 
 
 def _graph(aggr: str) -> Callable[[int, int, ModelConfig], nn.Module]:

@@ -44,7 +44,7 @@ from torch import Tensor, nn
 from torch.func import functional_call, grad_and_value, vmap
 
 from swarmscale.dense import NoDenseFormError, dense_form_error, dense_q
-from swarmscale.graph import neighbours_to_edge_index
+from swarmscale.graph import padded_to_edge_index
 from swarmscale.inductor import ShapeCompiled
 from swarmscale.model import GraphQNetwork
 from swarmscale.optim import adam_update, clip_coefficient, flatten_parameters, parameter_layout
@@ -108,7 +108,7 @@ class PygQ(nn.Module):
         flat_masks = None if masks is None else [m.reshape(b * n, -1) for m in masks]
         self.net.train(train)
         try:
-            q = self.net(obs.reshape(b * n, d), neighbours_to_edge_index(nbr), masks=flat_masks)
+            q = self.net(obs.reshape(b * n, d), padded_to_edge_index(nbr), masks=flat_masks)
         finally:
             self.net.eval()
         return q.view(b, n, -1)

@@ -77,7 +77,7 @@ from torch import Tensor
 from swarmscale.checkpoint import save_policy
 from swarmscale.config import SEEDS_PER_RUN, TRAIN_SEED_BASE, RunConfig
 from swarmscale.env import ForceSwarmEnv, SwarmEnv
-from swarmscale.graph import knn_neighbours
+from swarmscale.graph import training_neighbours
 from swarmscale.io import provenance, write_parquet
 from swarmscale.model import GraphQNetwork
 from swarmscale.replay import ReplayBatch, ReplayBuffer
@@ -156,6 +156,7 @@ class TrainResult:
 
     rows: list[dict[str, Any]] = field(default_factory=list)
     best_state: dict[str, Tensor] | None = None
+    final_state: dict[str, Tensor] | None = None
     best_episode: int = -1
     best_val: float = -math.inf
     validations: list[dict[str, float]] = field(default_factory=list)
@@ -226,6 +227,14 @@ class Trainer:
             self._envs[key] = ForceSwarmEnv(self.run.task.for_training(), n, num)
         return self._envs[key]
 
+    def _neighbours(self, pos: Tensor) -> Tensor:
+        """The training graph's neighbour lists (``model.train_graph``).
+
+        Shapes:
+            pos: (B, N, 2) -> (B, N, kk)
+        """
+        return training_neighbours(pos, self.model_cfg.k, self.model_cfg.train_graph)
+
     def _draw_n(self) -> int:
         if self.cfg.n_agents_range is None:
             return self.cfg.n_agents
@@ -273,14 +282,16 @@ class Trainer:
         if count <= 0 or len(self.replay) < self.cfg.learning_starts:
             return []
         losses: list[Tensor] = []
-        period = self.cfg.target_update
+        by_grad = self.cfg.target_update_unit == "grad_steps"
+        # counted in env steps, the target is constant within one call (synced by collect)
+        period = self.cfg.target_update if by_grad else None
         s_count = self.num_seeds
         replay_gens = [st.replay for st in self.streams]
         for batch in self.replay.sample_many(count, self.cfg.batch_size, replay_gens):
             c, _, bs, n = batch.actions.shape
             j = 0
             while j < c:
-                seg = min(c - j, period - self.grad_steps % period)
+                seg = c - j if period is None else min(c - j, period - self.grad_steps % period)
                 part = _slice(batch, j, j + seg)  # (seg, S, bs, ...)
                 # target constant until the next sync: one forward for the whole segment
                 next_obs = part.next_obs.transpose(0, 1).reshape(s_count, seg * bs, n, -1)
@@ -295,7 +306,7 @@ class Trainer:
                         part.obs[s], part.nbr[s], part.actions[s], y[s],
                         None if uniforms is None else [u[s] for u in uniforms]))
                 self.grad_steps += seg
-                if self.grad_steps % period == 0:
+                if period is not None and self.grad_steps % period == 0:
                     self.learner.sync_target()
                 j += seg
         return losses
@@ -317,7 +328,7 @@ class Trainer:
             (collective return per seed and episode (S, B), losses (each (S,)),
             (val_return (S,), val_distance (S,)) or None)
         """
-        cfg, k, s_count = self.cfg, self.model_cfg.k, self.num_seeds
+        cfg, s_count = self.cfg, self.num_seeds
         nb = len(episodes)
         val_seeds = self._validation_seeds() if validate else []
         nv = len(val_seeds)
@@ -326,7 +337,7 @@ class Trainer:
         seeds = [x for seed in self.seeds
                  for x in [train_episode_seed(seed, e) for e in episodes] + val_seeds]
         obs = env.reset(seeds).view(s_count, per, n, -1)
-        nbr = knn_neighbours(obs[..., :2].reshape(-1, n, 2), k).view(s_count, per, n, -1)
+        nbr = self._neighbours(obs[..., :2].reshape(-1, n, 2)).view(s_count, per, n, -1)
         eps = torch.tensor([cfg.epsilon(e) for e in episodes])
         returns = torch.zeros(s_count, nb)
         val_ret = torch.zeros(s_count, nv)
@@ -342,14 +353,14 @@ class Trainer:
                 actions = torch.cat([actions, v_act], dim=1)
             next_obs, reward = env.step(actions.reshape(s_count * per, n))
             next_obs, reward = next_obs.view(s_count, per, n, -1), reward.view(s_count, per, n)
-            next_nbr = knn_neighbours(next_obs[..., :2].reshape(-1, n, 2), k).view(
+            next_nbr = self._neighbours(next_obs[..., :2].reshape(-1, n, 2)).view(
                 s_count, per, n, -1)
             r_tr = reward[:, :nb]
             shared = self.run.task.reward == "shared"  # every agent learns the swarm's sum
             learn_r = r_tr.sum(-1, keepdim=True).expand(s_count, nb, n) if shared else r_tr
             self.replay.add(obs[:, :nb], actions[:, :nb], learn_r, next_obs[:, :nb],
                             nbr[:, :nb], next_nbr[:, :nb])
-            self.env_steps += nb
+            before, self.env_steps = self.env_steps, self.env_steps + nb
             returns += r_tr.sum(-1)
             if nv:
                 val_ret += reward[:, nb:].sum(-1)
@@ -364,6 +375,10 @@ class Trainer:
                         f" of seed {self.seeds[seed]} ({where}, env step {t})"
                     )
                 losses.append(chunk)
+            period = cfg.target_update  # the authors' code: one global counter of env steps
+            if cfg.target_update_unit == "env_steps" and (
+                    self.env_steps // period > before // period):
+                self.learner.sync_target()
             obs, nbr = next_obs, next_nbr
         val = None
         if nv:
@@ -388,8 +403,7 @@ class Trainer:
         obs = env.reset(seeds * s_count).view(s_count, v, n, -1)
         ret = torch.zeros(s_count, v)
         for t in range(self.run.task.max_steps):
-            nbr = knn_neighbours(obs[..., :2].reshape(-1, n, 2), self.model_cfg.k).view(
-                s_count, v, n, -1)
+            nbr = self._neighbours(obs[..., :2].reshape(-1, n, 2)).view(s_count, v, n, -1)
             act = self._greedy(self.learner.frozen, obs, nbr, f"validation, step {t}")
             obs, reward = env.step(act.reshape(s_count * v, n))
             obs, reward = obs.view(s_count, v, n, -1), reward.view(s_count, v, n)
@@ -486,6 +500,8 @@ class Trainer:
                 yield episode
         if pending is not None:
             record_validation(pending, self.validate_alone())
+        for i, result in enumerate(results):
+            result.final_state = self.learner.state_dict(self.learner.online, i)
         if bar is not None:
             bar.close()
         yield episode
@@ -565,13 +581,17 @@ def train_seeds(
     summaries = []
     for r, result, policy_path, curve_path in zip(runs, results, policy_paths, curve_paths,
                                                    strict=True):
-        assert result.best_state is not None
-        best = GraphQNetwork(r.model)
-        best.load_state_dict(result.best_state)
+        final = r.train.checkpoint == "final"  # the authors' code kept the last weights
+        state = result.final_state if final else result.best_state
+        assert state is not None
+        saved = GraphQNetwork(r.model)
+        saved.load_state_dict(state)
         extra = {"validations": result.validations, "wall_seconds": wall,
                  "grad_steps": trainer.grad_steps, "env_steps": trainer.env_steps,
-                 "seeds_in_job": trainer.seeds}
-        save_policy(policy_path, best, r, result.best_episode, result.best_val, extra=extra)
+                 "seeds_in_job": trainer.seeds, "checkpoint": r.train.checkpoint}
+        episode, val = (r.train.episodes - 1, result.validations[-1]["val_return"]) if final else (
+            result.best_episode, result.best_val)
+        save_policy(policy_path, saved, r, episode, val, extra=extra)
         write_parquet(curve_frame(result.rows), curve_path, provenance(r.to_dict()))
         summaries.append({
             "best_episode": result.best_episode, "val_return": result.best_val,

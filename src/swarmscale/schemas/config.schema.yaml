@@ -221,6 +221,16 @@ properties:
       k:
         type: integer
         minimum: 1
+      train_graph:
+        enum:
+        - knn
+        - complete
+        description: graph of training and validation
+      test_graph:
+        enum:
+        - knn
+        - authors
+        description: graph of evaluation
       n_obs:
         enum:
         - 6
@@ -278,6 +288,10 @@ properties:
       target_update:
         type: integer
         minimum: 1
+      target_update_unit:
+        enum:
+        - grad_steps
+        - env_steps
       eps_start:
         type: number
         minimum: 0
@@ -288,6 +302,9 @@ properties:
         maximum: 1
       eps_decay:
         type: number
+        minimum: 0
+      eps_lag:
+        type: integer
         minimum: 0
       exploration:
         enum:
@@ -313,6 +330,10 @@ properties:
       validation_seed:
         type: integer
         minimum: 0
+      checkpoint:
+        enum:
+        - best
+        - final
       backend:
         enum:
         - pyg
@@ -341,6 +362,9 @@ properties:
     - validation_seed
     - backend
     - compile
+    - target_update_unit
+    - eps_lag
+    - checkpoint
   evaluate:
     type: object
     additionalProperties: false
@@ -562,6 +586,16 @@ properties:
                   $ref: '#/properties/tasks/properties/obstacle_avoidance/properties/obs_frame'
                 index_feature:
                   $ref: '#/properties/tasks/properties/obstacle_avoidance/properties/index_feature'
+        train_graph:
+          $ref: '#/properties/model/properties/train_graph'
+        test_graph:
+          $ref: '#/properties/model/properties/test_graph'
+        target_update_unit:
+          $ref: '#/properties/train/properties/target_update_unit'
+        eps_lag:
+          $ref: '#/properties/train/properties/eps_lag'
+        checkpoint:
+          $ref: '#/properties/train/properties/checkpoint'
   ablations:
     type: object
     additionalProperties: false
