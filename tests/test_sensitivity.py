@@ -71,3 +71,12 @@ def test_metrics_doc_lists_the_sensitivity_and_protocol_columns_in_order():
 
     assert _doc_columns("`sensitivity.parquet`") == SENSITIVITY_COLUMNS
     assert _doc_columns("`protocol.parquet`") == SUMMARY_COLUMNS
+
+
+def test_a_variant_run_for_one_task_only_gets_rows_for_that_task(tables):
+    def drop_gtp(df):
+        return df[(df["variant"] != "flat") | (df["task"] == "obstacle_avoidance")]
+
+    one = {name: drop_gtp(df) for name, df in tables.items()}
+    out = verdict_sensitivity(CLAIMS, one, {"g": ["flat"]})
+    assert set(out["task"]) == {"obstacle_avoidance"}

@@ -20,7 +20,8 @@ own task: for a variant that changes the world (another obstacle radius) the
 difference to greedy mixes the two worlds, which its rows' detail states.
 
 :func:`verdict_sensitivity` returns one row per (group, variant, claim,
-task); :func:`sensitivity_rst` the report text.
+task), for the tasks the variant was run on (a variant that changes nothing for a task is
+not trained there); :func:`sensitivity_rst` the report text.
 """
 
 from __future__ import annotations
@@ -56,6 +57,14 @@ def _seeds(tables: Mapping[str, pd.DataFrame], variant: str) -> list[int]:
         if df is not None and len(df) and "variant" in df:
             seeds |= set(int(s) for s in df.loc[df["variant"] == variant, "seed"].unique())
     return sorted(seeds)
+
+
+def _tasks(tables: Mapping[str, pd.DataFrame], variant: str) -> set[str]:
+    out: set[str] = set()
+    for df in tables.values():
+        if df is not None and len(df) and "variant" in df:
+            out |= set(df.loc[df["variant"] == variant, "task"].unique())
+    return out
 
 
 def _restricted(tables: Mapping[str, pd.DataFrame], reference: str, seeds: Sequence[int]
@@ -114,7 +123,10 @@ def verdict_sensitivity(
             ref = cache[seeds]
             var = _claim_rows(evaluate_claims([{**c, "variant": variant} for c in paper],
                                               restricted, n_train)[0])
+            tasks = _tasks(tables, variant)  # a variant not run for a task has no rows there
             for key in ref.index:
+                if key[1] not in tasks:
+                    continue
                 r, v = ref.loc[key], var.loc[key] if key in var.index else None
                 v_verdict = "not tested" if v is None else str(v["verdict"])
                 rows.append(dict(
