@@ -15,7 +15,7 @@ train:
   validation_episodes: 2   # two validation episodes per round
 
 evaluate:
-  n_agents: [10, 15, 20]   # N_train, 1.5 N_train and 2 N_train
+  n_agents: [10, 15, 20, 25]  # N_train and three zero-shot sizes (a trend needs three)
   episodes: 4              # four episodes per job
   record_episodes: 2       # two episodes per job into positions.parquet
 

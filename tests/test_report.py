@@ -106,7 +106,7 @@ def test_claims_front_page_rst_renders(claims_and_detail, tmp_path):
     n_claim_rows = int((claims_df["role"] == "claim").sum())
     assert html.count("<details ") == n_claim_rows  # the claim rows, one short line each
     assert html.startswith("<p>Claims (") and f"({n_claim_rows} claim rows" in html
-    assert "results/report/claims.html" in html
+    assert "report/claims.html" in html
     md = report.claims_table(claims_df, "md")
     assert md.count("\n|") == len(claims_df) + 2  # header, rule, one line per row
     out = report.write_claims_table(claims_df, tmp_path / "claims.md")

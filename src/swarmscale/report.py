@@ -289,7 +289,7 @@ def claims_table(claims: pd.DataFrame, fmt: str = "rst", with_detail: bool = Tru
         body = _compact_html(claims, detail)
         note = ("The full table, with the crowding controls, units, effects and families on "
                 "one line per row, is the *Claims* entry of this report "
-                "(``results/report/claims.html``).")
+                "(``report/claims.html`` in the results directory).")
         return (f"{summary} {note}\n\n.. raw:: html\n\n"
                 + "\n".join(f"   {line}" for line in body.splitlines()) + "\n")
     header = ["Claim", "Test", "Unit (n)", "Effect [95% CI]", "Family", "p (Holm)", "Verdict"]
@@ -356,7 +356,7 @@ def _verdict_lines(claims: pd.DataFrame | None, ids: Iterable[str]) -> list[str]
         return []
     if claims is None or len(claims) == 0:
         return ["Claims: not evaluated."]
-    lines = ["Claims this figure supports (``results/stats/claims.parquet``; the crowding "
+    lines = ["Claims this figure supports (``stats/claims.parquet``; the crowding "
              "controls and the detail are in the claims table):", ""]
     sub = claims[claims["claim_id"].isin(ids)]
     if "role" in sub:
