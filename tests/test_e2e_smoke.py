@@ -36,11 +36,14 @@ def test_paper_dry_run_lists_every_variant(dry_copy):
     proc = snakemake(dry_copy, "-n", "--cores", "2")
     study = validate_config(load_config([ROOT / "config/config.yaml"]))
     counts = _planned(proc)
-    assert len(study.train_jobs()) == 16 + 13 * 2 * 3  # trained (task, variant, seed)
+    # three ablation variants change only the obstacle task and are not run for the other
+    pairs = [(t, v) for t in study.tasks for v in study.ablation_variants if study.applies(t, v)]
+    assert len(pairs) == 22 * 2 - 3
+    assert len(study.train_jobs()) == 16 + len(pairs) * 3  # trained (task, variant, seed)
     # one job per (task, variant) trains all its seeds; scale-aware seeds train one per job
-    stacked = [v for v in study.ablation_variants if study.resolve(v)[1].n_agents_range is None]
+    stacked = [(t, v) for t, v in pairs if study.resolve(v)[1].n_agents_range is None]
     assert counts["train"] == 2 * len(study.variants) == 2
-    assert counts["train_ablation"] == 2 * len(stacked) == 2 * 12
+    assert counts["train_ablation"] == len(stacked) == 2 * 21 - 3
     assert counts["train_seed"] == 2 * len(study.ablation_seeds) == 6  # scale_aware
     text = proc.stdout + proc.stderr
     for variant in [*study.variants, *study.ablation_variants]:

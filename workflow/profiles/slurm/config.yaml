@@ -100,6 +100,14 @@ set-resources:
   ablation_group:
     runtime: 15
     mem_mb: 2000
+  # The paper's claims rerun for every ablation variant (t-tests, no resampling).
+  verdict_sensitivity:
+    runtime: 15
+    mem_mb: 2000
+  # Per-size summary of the eval table.
+  summary_table:
+    runtime: 10
+    mem_mb: 2000
   # Statistics of the paper's claims (bootstraps, mixed models).
   stats_claims: &report_job
     runtime: 30
