@@ -1,6 +1,6 @@
 # The paper's claims (Aguzzi et al., AI 2025, 6(11):282; Section 5.3 and
 # Insights 1-6 of Section 6) as statistical tests, plus a few checks beyond
-# the paper. Evaluated by swarmscale.claims on results/tables/*.parquet and
+# the paper. Evaluated by swarmscale.analysis.claims on results/tables/*.parquet and
 # written to results/stats/claims.parquet (one row per claim, task and role).
 #
 # Keys of a claim:
@@ -13,7 +13,7 @@
 #   table      train | eval
 #   variant    the policy under test (default: dgql, the paper policy)
 #   metric     the column tested
-#   test       one of swarmscale.claim_tests.TESTS (see that module's docstring)
+#   test       one of swarmscale.analysis.claim_tests.TESTS (see that module's docstring)
 #   direction  the paper's direction: less | greater (of variant vs reference, or of the trend)
 #   alpha      family-wise significance level
 #   sizes      zero_shot (every evaluated N > N_train) | all | explicit list of N
@@ -22,7 +22,7 @@
 #   controls   geometry: add the greedy baseline as a negative control and the paired
 #              difference variant - greedy (claims about change with N)
 # The unit of every test on learned policies is the training seed (seeds x episodes
-# crossed, see swarmscale.stats.crossed_contrast); the deterministic greedy baseline
+# crossed, see swarmscale.analysis.stats.crossed_contrast); the deterministic greedy baseline
 # has only its episodes.
 # Verdicts of a claim row: reproduced (significant in the paper's direction after Holm in
 # its family, and not explained by the crowding control); explained by geometry (it holds,
@@ -155,7 +155,7 @@ claims:
   # Onset per seed from the greedy validation return (fixed validation starts, so
   # falling epsilon cannot move it): the first validation point after which the
   # 3-point centred mean stays at or above half the way from the initial to the final
-  # level for `window` episodes (swarmscale.stats.learning_onset, docs/METRICS.md).
+  # level for `window` episodes (swarmscale.analysis.stats.learning_onset, docs/METRICS.md).
   # Reproduced if the median onset lies inside [paper_value - tolerance, paper_value +
   # tolerance] by two exact sign tests; the band's upper edge is clipped to the latest
   # onset the training length can show (last validation episode - window).

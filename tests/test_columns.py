@@ -18,7 +18,7 @@ from swarmscale.columns import (
     to_table,
     write_table,
 )
-from swarmscale.metrics import METRIC_COLUMNS
+from swarmscale.evaluation.metrics import METRIC_COLUMNS
 
 DOC = Path(__file__).resolve().parents[1] / "docs" / "METRICS.md"
 
@@ -105,7 +105,7 @@ def test_write_table_keeps_schema_and_metadata(tmp_path):
 
 
 def test_bench_columns_documented_both_ways():
-    from swarmscale.bench import COLUMNS
+    from swarmscale.bench.cost import COLUMNS
 
     text = DOC.read_text().split("# Cost benchmark", 1)[1]
     names = re.findall(r"^\| `(\w+)` \|", text, flags=re.M)

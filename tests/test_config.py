@@ -229,10 +229,10 @@ def test_no_two_variants_of_a_group_are_the_same_experiment(paper_cfg):
     """
     import torch
 
-    from swarmscale.model import GraphQNetwork
+    from swarmscale.policy.model import GraphQNetwork
 
     study = validate_config(paper_cfg)
-    from swarmscale.graph import knn_edge_index
+    from swarmscale.policy.graph import knn_edge_index
 
     obs = torch.randn(2, 12, 7)  # more agents than any k: k1, k3, k5, k8 see different graphs
     for group, variants in study.ablation_groups.items():

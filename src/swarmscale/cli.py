@@ -17,9 +17,9 @@ from swarmscale.config import ConfigError, load_config, validate_config
 
 DEFAULT_CONFIG = "config/config.yaml"
 BENCHES = {
-    "train": "swarmscale.bench_train",
-    "eval": "swarmscale.bench_eval",
-    "cost": "swarmscale.bench",
+    "train": "swarmscale.bench.train",
+    "eval": "swarmscale.bench.eval",
+    "cost": "swarmscale.bench.cost",
 }
 """``swarmscale bench NAME`` -> module whose ``main(argv)`` runs it."""
 
@@ -46,7 +46,7 @@ def _cmd_validate(args: argparse.Namespace) -> int:
 
 
 def _cmd_train(args: argparse.Namespace) -> int:
-    from swarmscale.train import train
+    from swarmscale.learn.train import train
 
     study = _study(args)
     run = study.run(args.task, args.variant, args.seed)
@@ -57,7 +57,7 @@ def _cmd_train(args: argparse.Namespace) -> int:
 
 
 def _cmd_evaluate(args: argparse.Namespace) -> int:
-    from swarmscale.evaluate import evaluate_job
+    from swarmscale.evaluation.evaluate import evaluate_job
 
     study = _study(args)
     evaluate_job(
@@ -70,8 +70,8 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
 def _cmd_view(args: argparse.Namespace) -> int:
     import torch
 
-    from swarmscale.evaluate import episode_seeds, resolve_policy, rollout
-    from swarmscale.viewer import stream
+    from swarmscale.evaluation.evaluate import episode_seeds, resolve_policy, rollout
+    from swarmscale.evaluation.viewer import stream
 
     study = _study(args)
     if args.n < 2:
@@ -159,7 +159,7 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         return 130
     except Exception as err:  # a bad checkpoint is an input error too; import torch only then
-        from swarmscale.checkpoint import CheckpointError
+        from swarmscale.policy.checkpoint import CheckpointError
 
         if isinstance(err, CheckpointError):
             print(f"swarmscale: error: {err}", file=sys.stderr)

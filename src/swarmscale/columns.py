@@ -122,7 +122,7 @@ TRAIN_SCHEMA = pa.schema(
         _field("collective_return", pa.float64(), "reward",
                "Reward summed over agents and steps of the training episode (with exploration)."),
         _field("td_loss", pa.float64(), "reward^2",
-               "Mean TD loss (the loss minimised by swarmscale.train) over the gradient steps "
+               "Mean TD loss (the loss minimised by swarmscale.learn.train) over the gradient steps "
                "taken while the episode's batch of train.num_envs concurrent episodes was "
                "collected: one value shared by the episodes of that batch, not a per-episode "
                "value; NaN before learning starts."),
@@ -139,7 +139,7 @@ TRAIN_SCHEMA = pa.schema(
                "where no validation ran."),
     ]
 )
-"""One row per training episode (written by :mod:`swarmscale.train`)."""
+"""One row per training episode (written by :mod:`swarmscale.learn.train`)."""
 
 POSITIONS_SCHEMA = pa.schema(
     [

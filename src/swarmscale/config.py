@@ -28,13 +28,13 @@ from typing import Any
 import yaml
 
 TASKS = ("go_to_position", "obstacle_avoidance")
-"""Task names known to :mod:`swarmscale.tasks`."""
+"""Task names known to :mod:`swarmscale.sim.tasks`."""
 
 AGGREGATORS = ("gat", "gcn", "sage", "mean", "max", "sum", "none")
-"""Message-passing layers known to :mod:`swarmscale.model` (``none`` = no communication)."""
+"""Message-passing layers known to :mod:`swarmscale.policy.model` (``none`` = no communication)."""
 
 BASELINES = ("random", "greedy")
-"""Non-learned policies evaluated as variants (see :mod:`swarmscale.baselines`)."""
+"""Non-learned policies evaluated as variants (see :mod:`swarmscale.policy.baselines`)."""
 
 TRAIN_SEED_BASE = 10_000_000
 """First training start-state seed: episode e of seed s starts from BASE + SEEDS_PER_RUN s + e."""

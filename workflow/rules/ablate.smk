@@ -1,7 +1,7 @@
 # Ablations (issue 6): one report section per enabled group of ablations.groups.
 # Variants are config only (variants: name -> overrides); the train and evaluate
 # rules handle any variant generically, so a group just names variants to compare.
-# Logic: swarmscale.ablation (statistics), swarmscale.figures.fig_ablation.
+# Logic: swarmscale.analysis.ablation (statistics), swarmscale.analysis.figures.fig_ablation.
 
 rule ablation_group:
     input:
@@ -41,7 +41,7 @@ rule ablation_group:
 
 # Which paper-claim verdicts change when one choice (one ablation variant) is made another
 # way: the claims on the variant against the claims on dgql restricted to the same seeds.
-# Logic: swarmscale.sensitivity.
+# Logic: swarmscale.analysis.sensitivity.
 rule verdict_sensitivity:
     input:
         train=TABLES["train"],

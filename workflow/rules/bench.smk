@@ -1,7 +1,7 @@
 # Fig. 1 cost microbenchmarks (paper Section 4.3, issue 5): forward time of the
 # graph Q-network over the `bench:` grid (N, d, k, K sweeps), centralised and
 # decentralised (Algorithm 2), message counts, and the least-squares fit of
-# time = a K(|V| d^2 + |E| d) + b. Logic: swarmscale.bench.
+# time = a K(|V| d^2 + |E| d) + b. Logic: swarmscale.bench.cost.
 
 
 rule bench_cost:

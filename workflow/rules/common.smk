@@ -15,7 +15,7 @@ try:
 except ConfigError as err:
     raise ValueError(f"config: {err}") from None
 if config["train"]["compile"]:
-    from swarmscale.inductor import check_compiler  # no torch import at parse time
+    from swarmscale.learn.inductor import check_compiler  # no torch import at parse time
 
     check_compiler()  # a missing C++ compiler fails here, not in the first train job
 

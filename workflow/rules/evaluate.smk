@@ -4,7 +4,7 @@
 # first evaluate.record_episodes episodes) and trajectories.mcap (Foxglove).
 # Baselines (random, greedy) have no checkpoint input. The aggregate rules
 # concatenate the explicit lists of job outputs into results/tables/.
-# Logic: swarmscale.evaluate, swarmscale.aggregate; columns: docs/METRICS.md.
+# Logic: swarmscale.evaluation.evaluate, swarmscale.aggregate; columns: docs/METRICS.md.
 
 
 # One job per (task, variant) evaluates every seed at every N of

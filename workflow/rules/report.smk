@@ -2,7 +2,7 @@
 # Inputs: the aggregated tables results/tables/{train,eval,positions,bench}.parquet
 # (written by the aggregation rules of the other stages) and config["report"]:
 #   seed (bootstrap seed), n_boot, kde_sizes, trajectory_sizes, claims (claims.yaml path).
-# Logic: swarmscale.claims, swarmscale.figures, swarmscale.report.
+# Logic: swarmscale.analysis.claims, swarmscale.analysis.figures, swarmscale.analysis.report.
 
 rule stats_claims:
     input:

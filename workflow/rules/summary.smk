@@ -1,7 +1,7 @@
 # Per-size summary of the evaluation table (descriptive): per task, variant and N the
 # mean, median and quartiles of terminal distance, the authors' hit count and "beginning"
 # distance over all seeds x episodes, and per training seed. The numbers a comparison with
-# the authors' reported protocol quotes. Logic: swarmscale.summary.
+# the authors' reported protocol quotes. Logic: swarmscale.analysis.summary.
 
 
 rule summary_table:

@@ -1,5 +1,5 @@
 # DGQL training (Algorithm 1, paper Table 2): one job per (task, variant)
-# trains every seed of the variant together (swarmscale.train.train_seeds:
+# trains every seed of the variant together (swarmscale.learn.train.train_seeds:
 # one process, parameters stacked on a seed axis, every seed's environments in
 # one VMAS batch, each seed with its own random streams) and writes each seed's
 # best-by-validation checkpoint policy.pt and per-episode learning curve
@@ -7,7 +7,7 @@
 # use study.seeds, ablation variants ablations.seeds. Scale-aware variants
 # (train.n_agents_range) draw N per seed, so their seeds cannot share a VMAS
 # batch: rule train_seed runs them one job per seed.
-# Logic: swarmscale.train; targets: train_targets() in common.smk.
+# Logic: swarmscale.learn.train; targets: train_targets() in common.smk.
 
 
 rule train:

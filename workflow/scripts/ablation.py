@@ -6,8 +6,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from swarmscale.ablation import compare_to_reference, degradation_beyond, summary_html
-from swarmscale.figures import fig_ablation
+from swarmscale.analysis.ablation import compare_to_reference, degradation_beyond, summary_html
+from swarmscale.analysis.figures import fig_ablation
 from swarmscale.io import provenance, write_parquet
 
 logging.basicConfig(filename=snakemake.log[0], filemode="w", level=logging.INFO)

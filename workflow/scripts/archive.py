@@ -2,7 +2,7 @@
 
 import logging
 
-from swarmscale.report import build_archive, config_hash, zenodo_metadata
+from swarmscale.analysis.report import build_archive, config_hash, zenodo_metadata
 
 logging.basicConfig(filename=snakemake.log[0], filemode="w", level=logging.INFO)
 digest = build_archive(snakemake.input[0], snakemake.output[0],

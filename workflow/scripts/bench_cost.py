@@ -1,4 +1,4 @@
-"""Snakemake adapter of rule bench_cost: bench config -> swarmscale.bench -> cost.parquet."""
+"""Snakemake adapter of rule bench_cost: bench config -> swarmscale.bench.cost -> cost.parquet."""
 
 import os
 
@@ -6,7 +6,7 @@ os.environ.setdefault("OMP_NUM_THREADS", str(snakemake.threads))
 
 import logging
 
-from swarmscale import bench
+from swarmscale.bench.cost import cost as bench
 from swarmscale.config import validate_config
 
 logging.basicConfig(

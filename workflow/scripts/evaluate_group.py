@@ -11,7 +11,7 @@ os.environ.setdefault("OMP_NUM_THREADS", str(snakemake.threads))
 import logging
 
 from swarmscale.config import validate_config
-from swarmscale.evaluate import evaluate_group
+from swarmscale.evaluation.evaluate import evaluate_group
 
 logging.basicConfig(
     filename=snakemake.log[0], filemode="w", level=logging.INFO,

@@ -4,7 +4,7 @@ import logging
 
 import pandas as pd
 
-from swarmscale.figures import render
+from swarmscale.analysis.figures import render
 
 logging.basicConfig(filename=snakemake.log[0], filemode="w", level=logging.INFO)
 tables = {name: pd.read_parquet(path) for name, path in snakemake.input.items()}

@@ -5,7 +5,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from swarmscale.report import write_captions, write_claims_table, write_provenance
+from swarmscale.analysis.report import write_captions, write_claims_table, write_provenance
 
 logging.basicConfig(filename=snakemake.log[0], filemode="w", level=logging.INFO)
 names = ("train", "eval", "positions", "bench")

@@ -4,7 +4,7 @@ import logging
 
 import pandas as pd
 
-from swarmscale.claims import write_claims
+from swarmscale.analysis.claims import write_claims
 from swarmscale.io import provenance
 
 logging.basicConfig(filename=snakemake.log[0], filemode="w", level=logging.INFO)

@@ -10,7 +10,7 @@ os.environ.setdefault("OMP_NUM_THREADS", str(snakemake.threads))
 import logging
 
 from swarmscale.config import validate_config
-from swarmscale.train import train_seeds
+from swarmscale.learn.train import train_seeds
 
 logging.basicConfig(
     filename=snakemake.log[0], filemode="w", level=logging.INFO,

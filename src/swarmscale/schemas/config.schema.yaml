@@ -621,7 +621,7 @@ properties:
   bench:
     type: object
     additionalProperties: false
-    description: Fig. 1 cost microbenchmarks (swarmscale.bench.BenchConfig)
+    description: Fig. 1 cost microbenchmarks (swarmscale.bench.cost.BenchConfig)
     properties:
       n_agents:
         type: array

@@ -1,0 +1,456 @@
+"""Zero-shot evaluation of one (task, variant, seed, N) job (Section 5.2).
+
+A job loads a trained policy (or builds a baseline), runs
+``evaluate.episodes`` greedy episodes with ``N`` agents in one VMAS batch with
+fully decentralised execution (Algorithm 2, :class:`DecentralisedPolicy`),
+and writes three files:
+
+* ``episodes.parquet``: one row per episode, :data:`~swarmscale.columns.EVAL_SCHEMA`;
+* ``positions.parquet``: every step (start state included) of the first
+  ``evaluate.record_episodes`` episodes, :data:`~swarmscale.columns.POSITIONS_SCHEMA`;
+* ``trajectories.mcap``: every episode, for Foxglove (:mod:`swarmscale.evaluation.trajectories`).
+
+Episode seeds: episode ``e`` starts from the seed ``evaluate.seed + e``
+(:func:`episode_seeds`) at every swarm size N, whatever the variant and
+training seed. The seed fixes the swarm's start centre
+(:func:`swarmscale.sim.tasks.start_centre`); the square grid of N agents is laid
+around it. So every policy of a task meets the same start states at a given
+(N, e), and episode ``e`` starts from the same centre at every N: a
+difference between sizes is the swarm size's, not a different draw of start
+states (the comparison over N is paired). The centre is stored in every row
+(``start_x``, ``start_y``). Start states do not depend on the task name
+either, only on the task's spawn distribution.
+
+:func:`evaluate_sizes` (several sizes of one policy) and
+:func:`evaluate_group` (several seeds and sizes of one variant, all seeds of a
+size in one VMAS batch) write the same files in one process: the per-job
+imports and checkpoint loads are paid once, and VMAS, whose step cost is
+nearly flat in the batch size, runs fewer, larger batches.
+
+Inputs are validated before any compute (swarm size, task, variant,
+checkpoint file, task and variant of the checkpoint), and the three outputs
+are first written under temporary names and renamed only when all are
+complete: an error leaves existing outputs untouched and creates none.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import logging
+import os
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+import torch
+from torch import Tensor
+
+from swarmscale.policy.baselines import Policy, make_baseline
+from swarmscale.columns import EVAL_SCHEMA, POSITIONS_SCHEMA, write_table
+from swarmscale.config import BASELINES, ConfigError, EvalConfig, RunConfig, StudyConfig, TaskConfig
+from swarmscale.sim.env import ForceSwarmEnv, SwarmEnv
+from swarmscale.io import provenance, sha256_file
+from swarmscale.evaluation.metrics import episode_metrics
+from swarmscale.sim.tasks import start_centre
+from swarmscale.evaluation.trajectories import write_trajectories
+
+log = logging.getLogger(__name__)
+
+def episode_seeds(base: int, episodes: int) -> list[int]:
+    """Start-state seeds of a job's episodes: ``base + e`` for ``e < episodes``.
+
+    The same at every swarm size, for every variant and training seed: episode
+    ``e`` is paired across N and across policies.
+
+    Raises:
+        ConfigError: If ``episodes`` is not positive.
+    """
+    if int(episodes) < 1:
+        raise ConfigError(f"evaluate.episodes: must be >= 1, got {episodes}")
+    return [int(base) + e for e in range(int(episodes))]
+
+
+@torch.no_grad()
+def rollout(
+    policy: Policy, task: TaskConfig, n_agents: int, seeds: list[int], k: int,
+    env: SwarmEnv | None = None,
+) -> tuple[Tensor, Tensor]:
+    """Run one batch of greedy episodes to ``task.max_steps``.
+
+    Args:
+        policy: Anything with ``act(obs, k)``.
+        task: The task.
+        n_agents: Swarm size N.
+        seeds: One start-state seed per episode (the batch size B).
+        k: Neighbours per agent, passed to the policy.
+        env: An existing environment of this task, size and batch to reuse.
+
+    Shapes:
+        output: positions (T + 1, B, N, 2) float32 with the start state at index 0,
+        rewards (T, B, N) float32
+    """
+    if env is None:
+        env = SwarmEnv(task, n_agents, num_envs=len(seeds))
+    obs = env.reset(seeds)
+    positions = [env.positions().clone()]
+    rewards = []
+    for _ in range(task.max_steps):
+        actions = policy.act(obs, k)
+        obs, reward = env.step(actions)
+        positions.append(env.positions().clone())
+        rewards.append(reward.clone())
+    return torch.stack(positions), torch.stack(rewards)
+
+
+@torch.no_grad()
+def rollout_blocks(
+    policies: Sequence[tuple[Policy, int]], task: TaskConfig, n_agents: int, seeds: list[int],
+) -> tuple[Tensor, Tensor]:
+    """Episodes of several policies in ONE VMAS batch: block ``j`` is policy ``j``.
+
+    Every policy plays the same ``seeds``; policy ``j`` acts on (and only
+    sees) environments ``j * E .. (j + 1) * E - 1``. VMAS's cost per step is
+    mostly per-agent Python overhead, nearly flat in the batch size, so this
+    is several times cheaper than one batch per policy, with the same values
+    (environments do not interact). The world is stepped by
+    :class:`~swarmscale.sim.env.ForceSwarmEnv`, bit-identical to
+    :class:`SwarmEnv` at about half the cost of a step.
+
+    Args:
+        policies: ``(policy, k)`` per block.
+        task: The task.
+        n_agents: Swarm size N.
+        seeds: The E start-state seeds every policy plays.
+
+    Shapes:
+        output: positions (T + 1, P * E, N, 2), rewards (T, P * E, N); block j = rows j*E..
+    """
+    e = len(seeds)
+    env = ForceSwarmEnv(task, n_agents, num_envs=e * len(policies))
+    obs = env.reset(list(seeds) * len(policies))
+    positions = [env.positions().clone()]
+    rewards = []
+    for _ in range(task.max_steps):
+        actions = torch.cat(
+            [p.act(obs[j * e:(j + 1) * e], k) for j, (p, k) in enumerate(policies)]
+        )
+        obs, reward = env.step(actions)
+        positions.append(env.positions().clone())
+        rewards.append(reward.clone())
+    return torch.stack(positions), torch.stack(rewards)
+
+
+def resolve_policy(
+    study: StudyConfig, task: str, variant: str, seed: int, policy_path: str | Path | None
+) -> tuple[Policy, RunConfig, dict[str, Any]]:
+    """The policy of a job, the run config its rows describe and provenance extras.
+
+    Learned variants load ``policy_path`` (task and variant checked by
+    :func:`swarmscale.policy.checkpoint.load_policy`); baselines are built from the
+    registry with the study's default model and training config as identity.
+
+    Raises:
+        ConfigError: Unknown task or variant.
+        CheckpointError: Missing, unreadable or mismatched checkpoint (names the file).
+    """
+    if task not in study.task_configs:
+        raise ConfigError(f"task: {task!r} is not in study.tasks {study.tasks}")
+    if variant in BASELINES:
+        if policy_path:
+            log.warning("variant %s is a baseline; ignoring policy_path %s", variant, policy_path)
+        run = RunConfig(study.task_configs[task], study.model, study.train, variant, int(seed))
+        return make_baseline(variant, run.task, int(seed)), run, {"policy": variant}
+    if variant not in study.variant_overrides:
+        raise ConfigError(f"variant: unknown variant {variant!r}")
+    from swarmscale.policy.checkpoint import CheckpointError, load_policy
+    from swarmscale.policy.execute import execution_policy
+
+    if not policy_path:
+        raise CheckpointError(f"variant {variant!r} needs a checkpoint; policy_path is empty")
+    path = Path(policy_path)
+    model, run, meta = load_policy(path, task=task, variant=variant)
+    if int(meta.get("seed", run.seed)) != int(seed):
+        raise CheckpointError(f"{path}: checkpoint is of seed {meta.get('seed')}, expected {seed}")
+    expected = study.run(task, variant, seed).hash
+    if meta.get("config_hash") != expected:
+        log.warning(
+            "%s: checkpoint config_hash %s differs from the current config's %s; "
+            "the rows describe the checkpoint's config", path, meta.get("config_hash"), expected,
+        )
+    extra = {
+        "policy": str(path), "policy_sha256": sha256_file(path),
+        "policy_config_hash": meta.get("config_hash"),
+        "best_episode": meta.get("best_episode"), "val_return": meta.get("val_return"),
+    }
+    return execution_policy(model), run, extra
+
+
+def identity(run: RunConfig) -> dict[str, Any]:
+    """The run-identity columns of every row of a job (baselines: aggregator none)."""
+    baseline = run.variant in BASELINES
+    return {
+        "task": run.task.name,
+        "variant": run.variant,
+        "seed": int(run.seed),
+        "k": int(run.model.k),
+        "layers": int(run.model.layers),
+        "aggregator": "none" if baseline else run.model.aggregator,
+        "n_train": int(run.train.n_agents),
+    }
+
+
+def episodes_frame(
+    run: RunConfig, task: TaskConfig, n_agents: int, seeds: list[int], metrics: dict[str, Tensor]
+) -> pd.DataFrame:
+    """One EVAL_SCHEMA row per episode of ``task`` (the task played, which sets the centres)."""
+    b = len(seeds)
+    cols: dict[str, Any] = {k: [v] * b for k, v in identity(run).items()}
+    cols["n_agents"] = [int(n_agents)] * b
+    cols["episode"] = list(range(b))
+    cols["episode_seed"] = list(seeds)
+    centres = torch.stack([start_centre(task, s) for s in seeds]).numpy().astype(np.float64)
+    cols["start_x"], cols["start_y"] = centres[:, 0], centres[:, 1]
+    for name, values in metrics.items():
+        cols[name] = values.numpy()
+    return pd.DataFrame(cols)
+
+
+def positions_frame(run: RunConfig, n_agents: int, positions: Tensor, record: int) -> pd.DataFrame:
+    """POSITIONS_SCHEMA rows of the first ``record`` episodes, ordered episode, step, agent.
+
+    Shapes:
+        positions: (T + 1, B, N, 2)
+    """
+    pos = positions[:, :record].numpy().astype(np.float32)  # (T+1, R, N, 2)
+    t1, r, n, _ = pos.shape
+    pos = pos.transpose(1, 0, 2, 3)  # (R, T+1, N, 2)
+    e, s, a = np.meshgrid(np.arange(r), np.arange(t1), np.arange(n), indexing="ij")
+    rows = r * t1 * n
+    return pd.DataFrame({
+        "task": [run.task.name] * rows,
+        "variant": [run.variant] * rows,
+        "seed": np.full(rows, int(run.seed), dtype=np.int64),
+        "n_agents": np.full(rows, int(n_agents), dtype=np.int64),
+        "episode": e.reshape(-1).astype(np.int64),
+        "step": s.reshape(-1).astype(np.int32),
+        "agent": a.reshape(-1).astype(np.int32),
+        "x": pos[..., 0].reshape(-1),
+        "y": pos[..., 1].reshape(-1),
+    })
+
+
+def _staging(path: Path) -> Path:
+    return path.with_name(f".{path.name}.staging{os.getpid()}")
+
+
+def _check_sizes(sizes: list[int]) -> None:
+    bad = [n for n in sizes if n < 2]
+    if bad:
+        raise ValueError(f"n_agents: a swarm needs at least 2 agents, got {bad}")
+    if len(set(sizes)) != len(sizes):
+        raise ValueError(f"n_agents: duplicate swarm sizes in {sizes}")
+
+
+def _write_outputs(
+    run: RunConfig, task: TaskConfig, ev: EvalConfig, n_agents: int, seeds: list[int],
+    positions: Tensor, episodes: pd.DataFrame, extra: dict[str, Any], outs: list[Path],
+) -> None:
+    """Stage the three outputs of one size under temporary names, then rename all three."""
+    record = min(ev.record_episodes, ev.episodes)
+    pos_df = positions_frame(run, n_agents, positions, record)
+    meta = provenance(
+        run.to_dict(), evaluate=dataclasses.asdict(ev), n_agents=n_agents,
+        episode_seeds=seeds, **extra,
+    )
+    staged = [_staging(p) for p in outs]
+    try:
+        write_table(episodes, staged[0], EVAL_SCHEMA, meta)
+        write_table(pos_df, staged[1], POSITIONS_SCHEMA, meta)
+        write_trajectories(
+            staged[2], positions.numpy(), dt=task.dt, agent_radius=task.agent_radius,
+            goal=task.goal, goal_radius=ev.goal_radius,
+            obstacle_center=task.obstacle_center, obstacle_radius=task.obstacle_radius,
+            metadata={
+                "task": task.name, "variant": run.variant, "seed": int(run.seed),
+                "n_agents": n_agents, "episodes": ev.episodes, "episode_seeds": seeds,
+                "config": run.to_dict(), "config_hash": run.hash,
+                "evaluate": dataclasses.asdict(ev),
+                **{k: v for k, v in extra.items() if v is not None},
+            },
+        )
+        for src, dst in zip(staged, outs, strict=True):
+            os.replace(src, dst)
+    finally:
+        for src in staged:
+            src.unlink(missing_ok=True)
+
+
+def evaluate_group(
+    study: StudyConfig,
+    task: str,
+    variant: str,
+    outputs: Mapping[tuple[int, int], Sequence[str | Path]],
+    policy_paths: Mapping[int, str | Path | None],
+    threads: int | None = 1,
+) -> dict[tuple[int, int], pd.DataFrame]:
+    """Evaluate the policies of several seeds of one variant at several sizes, in one process.
+
+    Writes exactly the files that :func:`evaluate` writes for each (seed, N),
+    but pays the imports and checkpoint loads once and plays all seeds of a
+    size in one VMAS batch (:func:`rollout_blocks`).
+
+    Args:
+        study: The validated study config.
+        task: Task name.
+        variant: Variant name (learned) or a baseline name.
+        outputs: (seed, N) -> (episodes.parquet, positions.parquet, trajectories.mcap).
+        policy_paths: seed -> checkpoint of a learned variant (None or empty for baselines).
+        threads: Torch intra-op threads (None: leave as is).
+
+    Returns:
+        (seed, N) -> its episodes table (as written).
+
+    Raises:
+        ValueError, ConfigError, CheckpointError: On bad inputs, before any
+            compute and before anything is written.
+    """
+    keys = [(int(s), int(n)) for s, n in outputs]
+    _check_sizes(sorted({n for _, n in keys}))
+    outs = {(int(s), int(n)): [Path(p) for p in paths] for (s, n), paths in outputs.items()}
+    every = [p for paths in outs.values() for p in paths]
+    if any(len(paths) != 3 for paths in outs.values()) or len(set(every)) != len(every):
+        raise ValueError("outputs: need three distinct paths per (seed, N)")
+    missing = sorted({s for s, _ in keys} - {int(s) for s in policy_paths})
+    if missing:
+        raise ValueError(f"policy_paths: no entry for seed(s) {missing}")
+    ev: EvalConfig = study.evaluate
+    sizes = sorted({n for _, n in keys})
+    seeds = {n: episode_seeds(ev.seed, ev.episodes) for n in sizes}
+    resolved = {
+        s: resolve_policy(study, task, variant, s, policy_paths[s])
+        for s in sorted({s for s, _ in keys})
+    }
+    # the variant's task as the study defines it (its task overrides, e.g. another obstacle
+    # radius, included) in its evaluation form (eval_max_steps); a checkpoint trained under
+    # another task config is flagged by resolve_policy's config_hash warning
+    task_cfg = study.task_config(task, variant).for_evaluation()
+    if threads is not None:
+        torch.set_num_threads(int(threads))
+    results = {}
+    e = ev.episodes
+    for n in sizes:
+        block = [s for s in sorted(resolved) if (s, n) in outs]
+        log.info("evaluating %s/%s seeds=%s at N=%d: %d episodes each", task, variant, block,
+                 n, e)
+        # learned policies are stateless; a baseline starts afresh in every job (its
+        # generator from the job's seed), exactly as in a one-size job
+        policies = [
+            (make_baseline(variant, resolved[s][1].task, s) if variant in BASELINES
+             else resolved[s][0], resolved[s][1].model.k)
+            for s in block
+        ]
+        positions, rewards = rollout_blocks(policies, task_cfg, n, seeds[n])
+        for j, s in enumerate(block):
+            _, run, extra = resolved[s]
+            pos, rew = positions[:, j * e:(j + 1) * e], rewards[:, j * e:(j + 1) * e]
+            metrics = episode_metrics(pos, rew, task_cfg, ev)
+            episodes = episodes_frame(run, task_cfg, n, seeds[n], metrics)
+            _write_outputs(run, task_cfg, ev, n, seeds[n], pos.contiguous(), episodes, extra,
+                           outs[(s, n)])
+            results[(s, n)] = episodes
+    return results
+
+
+def evaluate_sizes(
+    study: StudyConfig,
+    task: str,
+    variant: str,
+    seed: int,
+    outputs: Mapping[int, Sequence[str | Path]],
+    policy_path: str | Path | None,
+    threads: int | None = 1,
+) -> dict[int, pd.DataFrame]:
+    """Evaluate one policy at several swarm sizes in one process (:func:`evaluate_group`).
+
+    Args:
+        study: The validated study config.
+        task: Task name.
+        variant: Variant name (learned) or a baseline name.
+        seed: Training seed.
+        outputs: Swarm size N -> (episodes.parquet, positions.parquet, trajectories.mcap).
+        policy_path: The checkpoint of a learned variant; None or empty for baselines.
+        threads: Torch intra-op threads (None: leave as is).
+
+    Returns:
+        Swarm size -> its episodes table (as written).
+    """
+    out = evaluate_group(
+        study, task, variant, {(int(seed), int(n)): p for n, p in outputs.items()},
+        {int(seed): policy_path}, threads,
+    )
+    return {n: df for (_, n), df in out.items()}
+
+
+def evaluate(
+    study: StudyConfig,
+    task: str,
+    variant: str,
+    seed: int,
+    n_agents: int,
+    policy_path: str | Path | None,
+    episodes_path: str | Path,
+    positions_path: str | Path,
+    mcap_path: str | Path,
+    threads: int | None = 1,
+) -> pd.DataFrame:
+    """Evaluate one policy at one swarm size and write its three outputs.
+
+    Args:
+        study: The validated study config (task geometry, evaluation protocol).
+        task: Task name.
+        variant: Variant name (learned) or a baseline name.
+        seed: Training seed (baselines: the seed of the random baseline's generator).
+        n_agents: Evaluation swarm size N (>= 2).
+        policy_path: The ``policy.pt`` of a learned variant; None or empty for baselines.
+        episodes_path: Destination ``episodes.parquet``.
+        positions_path: Destination ``positions.parquet``.
+        mcap_path: Destination ``trajectories.mcap``.
+        threads: Torch intra-op threads (None: leave as is).
+
+    Returns:
+        The episodes table (as written).
+
+    Raises:
+        ValueError: N < 2 or other bad arguments (nothing written).
+        ConfigError: Unknown task or variant (nothing written).
+        CheckpointError: Missing or mismatched checkpoint, naming the file (nothing written).
+    """
+    n = int(n_agents)
+    out = evaluate_sizes(
+        study, task, variant, seed, {n: (episodes_path, positions_path, mcap_path)},
+        policy_path, threads,
+    )
+    return out[n]
+
+
+def evaluate_job(
+    study: StudyConfig,
+    task: str,
+    variant: str,
+    seed: int,
+    n_agents: int,
+    policy_path: str | Path | None,
+    out_dir: str | Path,
+    threads: int | None = 1,
+) -> pd.DataFrame:
+    """:func:`evaluate` with the DAG's file names in ``out_dir`` (``swarmscale evaluate``).
+
+    Writes ``out_dir/episodes.parquet``, ``positions.parquet`` and ``trajectories.mcap``.
+    """
+    out = Path(out_dir)
+    return evaluate(
+        study, task, variant, seed, n_agents, policy_path, out / "episodes.parquet",
+        out / "positions.parquet", out / "trajectories.mcap", threads,
+    )

@@ -1,0 +1,2 @@
+"""DGQL: replay, the generic fused gradient step, the flat optimiser, the
+inductor compile helper and the seed-stacked training loop."""

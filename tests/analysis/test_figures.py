@@ -1,0 +1,137 @@
+import numpy as np
+import pandas as pd
+import pytest
+from _synthetic import bench_table, eval_table, positions_table, train_table
+
+from swarmscale.analysis import figures
+
+
+@pytest.fixture(scope="module")
+def tables():
+    return {"eval": eval_table(episodes=4), "train": train_table(episodes=60),
+            "positions": positions_table(steps=8), "bench": bench_table()}
+
+
+def _assert_written(paths):
+    assert [p.suffix for p in paths] == [".pdf", ".png"]
+    for p in paths:
+        assert p.is_file() and p.stat().st_size > 1000
+
+
+@pytest.mark.parametrize("name", sorted(figures.FIGURES))
+def test_every_figure_renders(tables, tmp_path, name):
+    config = {"report": {"seed": 1, "n_boot": 20, "kde_sizes": [15, 20],
+                         "trajectory_sizes": [15, 26]},
+              "ablations": {"groups": {"neighbourhood": ["k3", "k10"]}}}
+    _assert_written(figures.render(name, tables, tmp_path / name, config))
+
+
+def test_missing_sizes_and_variants_degrade(tables, tmp_path):
+    rng = np.random.default_rng(0)
+    _assert_written(figures.fig6_kde(tables["positions"], tmp_path / "kde", rng,
+                                     sizes=[15, 99]))
+    _assert_written(figures.fig7_trajectories(tables["positions"], tmp_path / "traj",
+                                              sizes=[15, 99]))
+    only_gtp = tables["eval"][tables["eval"]["task"] == "go_to_position"]
+    _assert_written(figures.fig5_scaling_boxplots(only_gtp, tmp_path / "box"))
+    _assert_written(figures.fig_ablation(tables["eval"], {"g": ["absent"]}, tmp_path / "abl",
+                                         rng, n_boot=10))
+    empty = tables["eval"].iloc[:0]
+    _assert_written(figures.fig_zero_shot(empty, tmp_path / "zs", rng, n_boot=10))
+    _assert_written(figures.fig4_training(tables["train"].iloc[:0], tmp_path / "tr", rng, 10))
+    _assert_written(figures.fig1_cost(tables["bench"].iloc[:0], tmp_path / "cost"))
+
+
+def test_fit_cost_recovers_line():
+    b = figures.fit_cost(bench_table())
+    cen = b[b["path"] == "centralised"].iloc[0]
+    assert cen["fit_a"] == pytest.approx(2e-9, rel=1e-6)
+    assert cen["fit_b"] == pytest.approx(1e-5, rel=1e-6)
+    assert cen["fit_r2"] == pytest.approx(1.0)
+
+
+def test_geometry_from_config():
+    geo = figures.geometry_from_config(
+        {"tasks": {"obstacle_avoidance": {"goal": [0.5, 0.5], "obstacle_radius": 0.3}}})
+    assert geo["obstacle_avoidance"]["goal"] == (0.5, 0.5)
+    assert geo["obstacle_avoidance"]["obstacle_radius"] == 0.3
+    assert geo["obstacle_avoidance"]["obstacle_center"] == (-0.1, 0.1)
+    assert geo["go_to_position"]["obstacle_center"] is None
+
+
+def test_pdf_is_reproducible(tables, tmp_path):
+    a = figures.fig5_scaling_boxplots(tables["eval"], tmp_path / "a")
+    b = figures.fig5_scaling_boxplots(tables["eval"], tmp_path / "b")
+    assert a[0].read_bytes() == b[0].read_bytes()
+    assert a[1].read_bytes() == b[1].read_bytes()
+
+
+def test_unknown_figure(tmp_path):
+    with pytest.raises(KeyError, match="unknown"):
+        figures.render("fig99", {}, tmp_path / "x")
+    assert isinstance(pd.DataFrame(), pd.DataFrame)
+
+
+def test_fig1_uses_sweep_column(tmp_path):
+    b = bench_table()
+    b["sweep"] = ["n"] * 4 + ["d"] * 3 + ["k"] * 3 + ["n"] * 4 + ["d"] * 3 + ["k"] * 3
+    _assert_written(figures.fig1_cost(b, tmp_path / "cost"))
+
+
+def test_fit_cost_one_fit_per_method(tmp_path):
+    b = pd.concat([bench_table().assign(method="act"),
+                   bench_table().assign(method="swarm", median_s=lambda d: d["median_s"] * 3)])
+    fits = figures.fit_cost(b)
+    assert len(fits) == 4  # 2 paths x 2 methods
+    swarm = fits[(fits["method"] == "swarm") & (fits["path"] == "centralised")].iloc[0]
+    assert swarm["fit_a"] == pytest.approx(6e-9, rel=1e-6)
+    _assert_written(figures.fig1_cost(b.drop(columns=["fit_a", "fit_b", "fit_r2"]),
+                                      tmp_path / "cost"))
+
+
+def _capture(monkeypatch):
+    """Keep the figure a figure function draws (it is closed after saving otherwise)."""
+    drawn = []
+    real = figures._save
+
+    def keep(fig, stem):
+        drawn.append(fig)
+        return real(fig, stem)
+
+    monkeypatch.setattr(figures, "_save", keep)
+    return drawn
+
+
+def test_zero_shot_draws_main_baselines_and_the_computed_packing_floor(tables, tmp_path,
+                                                                        monkeypatch):
+    from swarmscale.analysis.packing import packing_floor
+
+    drawn = _capture(monkeypatch)
+    ev = pd.concat([tables["eval"], tables["eval"][tables["eval"]["variant"] == "dgql"]
+                    .assign(variant="k3")])  # an ablation variant: not in this figure
+    config = {"env": {"agent_radius": 0.05}, "report": {"seed": 1, "n_boot": 20},
+              "study": {"variants": ["dgql"], "baselines": ["random", "greedy"]}}
+    figures.render("fig_zero_shot", {"eval": ev}, tmp_path / "zs", config)
+    (fig,) = drawn
+    labels = {ln.get_label(): (ax, ln) for ax in fig.axes for ln in ax.get_lines()
+              if not ln.get_label().startswith("_")}
+    assert {lab.split(" (")[0] for lab in labels} == {"dgql", "greedy", "random",
+                                                      "packing floor"}
+    floor = [ln for lab, (_, ln) in labels.items() if lab.startswith("packing floor")]
+    for ln in floor:  # one per task panel (same label, the legend keeps one)
+        x, y = ln.get_data()
+        assert list(y) == pytest.approx([packing_floor(int(n), 0.05) for n in x])
+    # random sits alone in the strip above the broken axis, so it cannot squeeze the rest
+    random_ax = next(ax for lab, (ax, _) in labels.items() if lab.startswith("random"))
+    assert [ln.get_label().split(" (")[0] for ln in random_ax.get_lines()
+            if not ln.get_label().startswith("_")] == ["random"]
+    assert not any(lg for ax in fig.axes for lg in [ax.get_legend()] if lg is not None)
+    assert len(fig.legends) == 1  # one legend, below the panels
+
+
+def test_variant_colors_are_distinct_and_stable():
+    names = ["dgql", "greedy", "random", "gcn", "sage", "mean", "max", "sum", "mlp", "k1", "k3",
+             "k8", "layers2", "layers3"]
+    colors = figures.variant_colors(names)
+    assert len({str(c) for c in colors.values()}) == len(names)
+    assert figures.variant_colors(["k1", "dgql"])["dgql"] == colors["dgql"]

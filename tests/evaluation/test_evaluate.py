@@ -1,0 +1,256 @@
+"""Evaluation jobs: schema, determinism, bad inputs, aggregation."""
+
+
+import pandas as pd
+import pyarrow.parquet as pq
+import pytest
+import torch
+
+from swarmscale.aggregate import aggregate
+from swarmscale.policy.checkpoint import CheckpointError, save_policy
+from swarmscale.columns import EVAL_SCHEMA, POSITIONS_SCHEMA, SchemaError
+from swarmscale.config import ConfigError, load_config, validate_config
+from swarmscale.evaluation.evaluate import episode_seeds, evaluate
+from swarmscale.io import read_metadata
+from swarmscale.policy.model import GraphQNetwork
+from swarmscale.evaluation.trajectories import read_episode
+
+EPISODES, RECORD, STEPS = 3, 2, 4
+
+
+@pytest.fixture(scope="module")
+def study():
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[2]
+    cfg = load_config([root / "config" / "config.yaml"])
+    cfg["env"]["max_steps"] = STEPS
+    cfg["evaluate"].update(episodes=EPISODES, record_episodes=RECORD)
+    return validate_config(cfg)
+
+
+@pytest.fixture(scope="module")
+def policy(study, tmp_path_factory):
+    run = study.run("obstacle_avoidance", "dgql", 0)
+    torch.manual_seed(0)
+    path = tmp_path_factory.mktemp("train") / "policy.pt"
+    save_policy(path, GraphQNetwork(run.model), run, best_episode=0, val_return=0.0)
+    return path
+
+
+def outputs(root):
+    return {
+        "episodes_path": root / "episodes.parquet",
+        "positions_path": root / "positions.parquet",
+        "mcap_path": root / "trajectories.mcap",
+    }
+
+
+def run_eval(study, root, variant="dgql", policy_path=None, n=5, task="obstacle_avoidance",
+             seed=0):
+    return evaluate(study, task, variant, seed, n, policy_path, **outputs(root))
+
+
+def test_outputs_schema_and_values(study, policy, tmp_path):
+    run_eval(study, tmp_path, policy_path=policy)
+    table = pq.read_table(tmp_path / "episodes.parquet")
+    assert table.schema.names == EVAL_SCHEMA.names
+    assert [f.type for f in table.schema] == [f.type for f in EVAL_SCHEMA]
+    df = table.to_pandas()
+    assert len(df) == EPISODES
+    assert (df.task == "obstacle_avoidance").all() and (df.variant == "dgql").all()
+    assert (df.n_agents == 5).all() and (df.k == 5).all() and (df.aggregator == "gat").all()
+    assert df.episode_seed.tolist() == episode_seeds(study.evaluate.seed, EPISODES)
+    assert df.obstacle_contacts.notna().all()
+    pos = pq.read_table(tmp_path / "positions.parquet")
+    assert pos.schema.names == POSITIONS_SCHEMA.names
+    assert pos.num_rows == RECORD * (STEPS + 1) * 5
+    meta = read_metadata(tmp_path / "episodes.parquet")
+    assert "swarmscale.config_hash" in meta and "swarmscale.policy_sha256" in meta
+    # positions.parquet and the MCAP agree
+    mc = read_episode(tmp_path / "trajectories.mcap", 1)
+    pdf = pos.to_pandas()
+    ep1 = pdf[pdf.episode == 1].sort_values(["step", "agent"]).reset_index(drop=True)
+    assert (mc.x - ep1.x.astype(float)).abs().max() < 2e-6
+
+
+def test_deterministic(study, policy, tmp_path):
+    for name in ("a", "b"):
+        run_eval(study, tmp_path / name, policy_path=policy)
+    for f in ("episodes.parquet", "positions.parquet"):
+        a = pd.read_parquet(tmp_path / "a" / f)
+        b = pd.read_parquet(tmp_path / "b" / f)
+        pd.testing.assert_frame_equal(a, b)
+
+
+@pytest.mark.parametrize("variant", ["random", "greedy"])
+def test_baselines_same_start_states(study, policy, tmp_path, variant):
+    df = run_eval(study, tmp_path / variant, variant=variant, seed=3)
+    ref = run_eval(study, tmp_path / "dgql", policy_path=policy)
+    assert (df.aggregator == "none").all() and (df.variant == variant).all()
+    assert (df.seed == 3).all() and (df.n_train == study.train.n_agents).all()
+    assert df.episode_seed.tolist() == ref.episode_seed.tolist()
+    assert df.initial_distance.tolist() == ref.initial_distance.tolist()
+
+
+def test_go_to_position_nan_obstacle(study, tmp_path):
+    df = run_eval(study, tmp_path, variant="greedy", task="go_to_position")
+    assert df.obstacle_collisions.isna().all() and df.mean_min_obstacle_distance.isna().all()
+
+
+def assert_nothing_written(root):
+    assert not root.exists() or list(root.iterdir()) == []
+
+
+def test_n_below_two(study, policy, tmp_path):
+    with pytest.raises(ValueError, match="at least 2 agents"):
+        run_eval(study, tmp_path / "out", policy_path=policy, n=1)
+    assert_nothing_written(tmp_path / "out")
+
+
+def test_missing_checkpoint(study, tmp_path):
+    missing = tmp_path / "nope" / "policy.pt"
+    with pytest.raises(CheckpointError, match=str(missing)):
+        run_eval(study, tmp_path / "out", policy_path=missing)
+    assert_nothing_written(tmp_path / "out")
+
+
+def test_checkpoint_of_other_task(study, policy, tmp_path):
+    with pytest.raises(CheckpointError, match=rf"{policy}.*obstacle_avoidance"):
+        run_eval(study, tmp_path / "out", policy_path=policy, task="go_to_position")
+    assert_nothing_written(tmp_path / "out")
+
+
+def test_error_leaves_existing_outputs_untouched(study, policy, tmp_path):
+    run_eval(study, tmp_path, variant="greedy")
+    before = {p.name: p.read_bytes() for p in tmp_path.iterdir()}
+    with pytest.raises(CheckpointError):
+        run_eval(study, tmp_path, policy_path=tmp_path / "missing.pt")
+    assert {p.name: p.read_bytes() for p in tmp_path.iterdir()} == before
+
+
+def test_aggregate(study, policy, tmp_path):
+    paths = []
+    for variant in ("dgql", "greedy"):
+        run_eval(study, tmp_path / variant, variant=variant, policy_path=policy)
+        paths.append(tmp_path / variant / "episodes.parquet")
+    out = tmp_path / "tables" / "eval.parquet"
+    aggregate(paths, out, "eval")
+    df = pd.read_parquet(out)
+    assert len(df) == 2 * EPISODES and df.variant.tolist()[::EPISODES] == ["dgql", "greedy"]
+    meta = read_metadata(out)
+    assert "swarmscale.inputs" in meta and str(paths[0]) in meta["swarmscale.inputs"]
+    pos_paths = [tmp_path / v / "positions.parquet" for v in ("dgql", "greedy")]
+    aggregate(pos_paths, tmp_path / "tables" / "positions.parquet", "positions",
+              variants=["dgql"])
+    assert set(pd.read_parquet(tmp_path / "tables" / "positions.parquet").variant) == {"dgql"}
+    with pytest.raises(SchemaError, match="positions.parquet"):
+        aggregate(pos_paths[:1], tmp_path / "bad.parquet", "eval")
+    assert not (tmp_path / "bad.parquet").exists()
+
+
+def test_episode_seed_formula():
+    assert episode_seeds(1_000_000, 3) == [1_000_000, 1_000_001, 1_000_002]
+    with pytest.raises(ConfigError, match="evaluate.episodes"):
+        episode_seeds(1_000_000, 0)
+
+
+def test_episodes_are_paired_across_sizes(study, tmp_path):
+    """Episode e starts from the same centre at every N; the grid around it has N agents."""
+    from swarmscale.evaluation.evaluate import evaluate_sizes
+    from swarmscale.sim.tasks import grid_offsets, start_centre
+
+    outs = {n: tuple(outputs(tmp_path / str(n)).values()) for n in (4, 9)}
+    frames = evaluate_sizes(study, "go_to_position", "greedy", 0, outs, None)
+    a, b = frames[4], frames[9]
+    assert a.episode_seed.tolist() == b.episode_seed.tolist()
+    assert a[["start_x", "start_y"]].to_numpy().tolist() == b[["start_x", "start_y"]].to_numpy(
+    ).tolist()
+    assert a.start_x.nunique() == EPISODES  # the episodes differ from each other
+    task = study.task_configs["go_to_position"]
+    c0 = start_centre(task, int(a.episode_seed[0]))
+    assert c0.tolist() == pytest.approx([a.start_x[0], a.start_y[0]])
+    # the recorded start state is the N-agent grid laid around that centre
+    pos = pd.read_parquet(outs[9][1])
+    first = pos[(pos.episode == 0) & (pos.step == 0)].sort_values("agent")[["x", "y"]].to_numpy()
+    expected = (c0 + grid_offsets(9, task.spacing)).numpy()
+    assert first == pytest.approx(expected, abs=1e-6)
+
+
+def test_evaluate_sizes_equals_one_job_per_size(study, policy, tmp_path):
+    from swarmscale.evaluation.evaluate import evaluate_sizes
+
+    outs = {n: tuple(outputs(tmp_path / "group" / str(n)).values()) for n in (4, 6)}
+    for paths in outs.values():
+        paths[0].parent.mkdir(parents=True)
+    evaluate_sizes(study, "obstacle_avoidance", "dgql", 0, outs, policy)
+    for n in (4, 6):
+        run_eval(study, tmp_path / "single" / str(n), policy_path=policy, n=n)
+        for f in ("episodes.parquet", "positions.parquet"):
+            pd.testing.assert_frame_equal(
+                pd.read_parquet(tmp_path / "group" / str(n) / f),
+                pd.read_parquet(tmp_path / "single" / str(n) / f),
+            )
+
+
+def test_evaluate_sizes_validates_every_size_first(study, policy, tmp_path):
+    from swarmscale.evaluation.evaluate import evaluate_sizes
+
+    outs = {n: tuple(outputs(tmp_path / str(n)).values()) for n in (4, 1)}
+    with pytest.raises(ValueError, match=r"at least 2 agents, got \[1\]"):
+        evaluate_sizes(study, "obstacle_avoidance", "dgql", 0, outs, policy)
+    assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("variant", ["dgql", "random"])
+def test_evaluate_group_across_seeds_equals_one_job_each(study, tmp_path, variant):
+    from swarmscale.evaluation.evaluate import evaluate_group
+
+    paths = {}
+    for s in (0, 1):
+        run = study.run("obstacle_avoidance", "dgql", s)
+        torch.manual_seed(s)
+        paths[s] = save_policy(tmp_path / f"p{s}.pt", GraphQNetwork(run.model), run, 0, 0.0)
+        if variant != "dgql":
+            paths[s] = None
+    outs = {(s, n): tuple(outputs(tmp_path / "group" / f"{s}-{n}").values())
+            for s in (0, 1) for n in (3, 5)}
+    for p in outs.values():
+        p[0].parent.mkdir(parents=True)
+    evaluate_group(study, "obstacle_avoidance", variant, outs, paths)
+    for s, n in outs:
+        one = run_eval(study, tmp_path / "single" / f"{s}-{n}", variant=variant,
+                       policy_path=paths[s], n=n, seed=s)
+        grouped = pd.read_parquet(tmp_path / "group" / f"{s}-{n}" / "episodes.parquet")
+        pd.testing.assert_frame_equal(grouped, one)
+        pd.testing.assert_frame_equal(
+            pd.read_parquet(tmp_path / "group" / f"{s}-{n}" / "positions.parquet"),
+            pd.read_parquet(tmp_path / "single" / f"{s}-{n}" / "positions.parquet"),
+        )
+
+
+def test_evaluate_job_writes_dag_file_names(study, tmp_path):
+    from swarmscale.evaluation.evaluate import evaluate_job
+
+    evaluate_job(study, "go_to_position", "greedy", 0, 3, None, tmp_path / "job")
+    names = sorted(p.name for p in (tmp_path / "job").iterdir())
+    assert names == ["episodes.parquet", "positions.parquet", "trajectories.mcap"]
+
+
+def test_evaluation_episode_length_and_variant_task(study, tmp_path):
+    """eval_max_steps shortens test episodes; a variant is evaluated in its own task."""
+    import copy
+
+    cfg = copy.deepcopy(study.raw)
+    cfg["tasks"]["go_to_position"]["eval_max_steps"] = 2
+    short = validate_config(cfg)
+    df = run_eval(short, tmp_path / "short", variant="greedy", task="go_to_position")
+    pos = pd.read_parquet(tmp_path / "short" / "positions.parquet")
+    assert pos.step.max() == 2 and len(df) == EPISODES
+    full = run_eval(study, tmp_path / "full", variant="greedy", task="go_to_position")
+    assert (df.first_step_distance == full.first_step_distance).all()
+    assert not (df.terminal_distance == full.terminal_distance).all()
+    cfg = copy.deepcopy(study.raw)
+    cfg["variants"]["small_obstacle"] = {"obstacle_radius": 0.05}
+    assert validate_config(cfg).task_config("obstacle_avoidance",
+                                            "small_obstacle").obstacle_radius == 0.05

@@ -1,0 +1,59 @@
+"""ShapeCompiled: one compile per signature; inductor's outer-loop-fusion bug is retried cleanly."""
+
+import torch
+
+from swarmscale.learn import inductor
+from swarmscale.learn.inductor import ShapeCompiled
+
+
+def _fn(x, y):
+    return torch.softmax(x.masked_fill(y < 0, float("-inf")), dim=-1) * 2.0
+
+
+def _inputs(rows, cols):
+    y = torch.rand(rows, cols)
+    y[:, 0] = -1.0  # one masked slot per row, never a whole row
+    return torch.randn(rows, cols), y
+
+
+def test_compiles_once_per_signature_and_matches_eager():
+    f = ShapeCompiled(_fn, "softmax")
+    x, y = _inputs(3, 4)
+    torch.testing.assert_close(f(x, y), _fn(x, y))
+    f(*_inputs(3, 4))
+    assert len(f.cache) == 1
+    f(*_inputs(2, 4))
+    assert len(f.cache) == 2
+
+
+def test_codegen_key_error_is_retried_with_a_fresh_trace_without_outer_loop_fusion(monkeypatch):
+    import torch._inductor as ti
+    from torch._inductor.codegen.cpp import CppScheduling
+
+    real, calls, fusion = ti.compile, [], []
+    original = CppScheduling.can_fuse_vertical_outer_loop
+
+    def flaky(graph, inputs):
+        calls.append(graph)
+        fusion.append(CppScheduling.can_fuse_vertical_outer_loop is original)
+        if len(calls) == 1:
+            raise RuntimeError("InductorError: KeyError: 'buf82'")
+        return real(graph, inputs)
+
+    monkeypatch.setattr(ti, "compile", flaky)
+    f = ShapeCompiled(_fn, "softmax")
+    x, y = _inputs(5, 3)
+    torch.testing.assert_close(f(x, y), _fn(x, y))
+    assert len(calls) == 2 and calls[0] is not calls[1]  # traced again, not the spent graph
+    assert fusion == [True, False]  # the retry ran without outer-loop fusion ...
+    assert CppScheduling.can_fuse_vertical_outer_loop is original  # ... and restored it
+
+
+def test_other_compile_errors_are_not_swallowed(monkeypatch):
+    import pytest
+    import torch._inductor as ti
+
+    monkeypatch.setattr(ti, "compile", lambda g, i: (_ for _ in ()).throw(RuntimeError("boom")))
+    with pytest.raises(RuntimeError, match="boom"):
+        ShapeCompiled(_fn, "softmax")(torch.randn(2, 2), torch.randn(2, 2))
+    assert inductor is not None

@@ -1,0 +1,230 @@
+"""Kill-and-resume of the smoke DAG on the local executor (issue 8).
+
+A Snakemake run killed with SIGKILL in the middle of a ``train`` job (what a
+crashed node, an OOM kill or a pre-empted CI runner does) must leave nothing
+that a rerun takes for a finished output, and the resumed run must produce
+tables value-identical to an uninterrupted run.
+
+The test works on two copies of the workflow in a temporary directory, so it
+neither reads nor writes the repository's ``results/``. It takes a few smoke
+runs' worth of time; run it with ``pytest -m e2e tests/workflow/test_fault_local.py``.
+``SWARMSCALE_E2E_TIMEOUT`` (seconds per Snakemake run, default 1800) bounds
+each run; ``SWARMSCALE_E2E_KILL_AFTER`` (default 5 s) is how long a train job
+runs before the kill.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import psutil
+import pytest
+
+from swarmscale.compare import tables_equal
+
+pytestmark = pytest.mark.e2e
+
+# The workflow under test; SWARMSCALE_E2E_REPO points elsewhere (a stand-in DAG).
+REPO = Path(os.environ.get("SWARMSCALE_E2E_REPO", Path(__file__).resolve().parents[2]))
+SNAKEMAKE = [sys.executable, "-m", "snakemake"]
+BASE_ARGS = ["--cores", "2", "--configfile", "config/smoke.yaml"]
+TIMEOUT = float(os.environ.get("SWARMSCALE_E2E_TIMEOUT", "1800"))
+# Seconds a train job runs before the kill: long enough to be inside the job,
+# short enough to come before it ends.
+KILL_AFTER = float(os.environ.get("SWARMSCALE_E2E_KILL_AFTER", "5.0"))
+# Never copied: outputs, Snakemake state, environments and caches.
+COPY_IGNORE = shutil.ignore_patterns(
+    ".git", ".venv", "results", ".snakemake", "__pycache__", "*.egg-info",
+    ".pytest_cache", ".ruff_cache", ".gl", "dist", "build",
+)  # fmt: skip
+
+# Snakemake prints "rule train:" (then "    jobid: N") when it starts a job and
+# "Finished jobid: N (Rule: train)" when that job is done.
+RULE_START = re.compile(r"^(?:local)?rule (?P<rule>\w+):\s*$")
+JOBID = re.compile(r"^\s+jobid: (?P<jobid>\d+)\s*$")
+WILDCARDS = re.compile(r"^\s+wildcards: (?P<wildcards>.+?)\s*$")
+OUTPUT = re.compile(r"^\s+output: (?P<output>.+?)\s*$")
+FINISHED = re.compile(r"Finished jobid: (?P<jobid>\d+)")
+
+
+def _need_dag() -> None:
+    missing = [p for p in ("Snakefile", "config/smoke.yaml") if not (REPO / p).is_file()]
+    if missing:
+        pytest.skip(f"workflow not in place yet: {missing}")
+
+
+def _copy_workflow(dest: Path) -> Path:
+    shutil.copytree(REPO, dest, ignore=COPY_IGNORE, symlinks=True)
+    return dest
+
+
+def _run(workdir: Path, *extra: str) -> subprocess.CompletedProcess[str]:
+    return subprocess.run(
+        [*SNAKEMAKE, *BASE_ARGS, *extra],
+        cwd=workdir,
+        capture_output=True,
+        text=True,
+        timeout=TIMEOUT,
+        check=False,
+    )
+
+
+def _check_ok(proc: subprocess.CompletedProcess[str], what: str) -> None:
+    tail = (proc.stdout + proc.stderr)[-6000:]
+    assert proc.returncode == 0, f"{what} failed (exit {proc.returncode}); last output:\n{tail}"
+
+
+def _started_jobs(log: str) -> dict[str, dict[str, str]]:
+    """Parse Snakemake's job blocks: jobid -> {rule, wildcards, output}."""
+    jobs: dict[str, dict[str, str]] = {}
+    rule: str | None = None
+    block: dict[str, str] = {}
+    for line in log.splitlines():
+        if m := RULE_START.match(line):
+            rule, block = m["rule"], {"rule": m["rule"]}
+        elif rule is None:
+            continue
+        elif m := OUTPUT.match(line):
+            block["output"] = m["output"]
+        elif m := WILDCARDS.match(line):
+            block["wildcards"] = m["wildcards"]
+        elif m := JOBID.match(line):
+            jobs[m["jobid"]] = block
+        elif not line.startswith(" "):
+            rule = None
+    return jobs
+
+
+def _kill_tree(proc: subprocess.Popen[str]) -> None:
+    """SIGKILL Snakemake, its process group and every descendant (a crash)."""
+    try:
+        victims = psutil.Process(proc.pid).children(recursive=True)
+    except psutil.NoSuchProcess:
+        victims = []
+    try:
+        os.killpg(proc.pid, signal.SIGKILL)
+    except ProcessLookupError:
+        pass
+    for child in victims:
+        try:
+            child.kill()
+        except psutil.NoSuchProcess:
+            pass
+    proc.wait(timeout=60)
+    psutil.wait_procs(victims, timeout=30)
+
+
+def _kill_during_train(workdir: Path) -> tuple[dict[str, str], float, str]:
+    """Start the smoke run, SIGKILL it while a train job runs.
+
+    Returns:
+        The killed train job's block (rule, wildcards, output), the kill time,
+        and the run's output up to the kill.
+    """
+    log_path = workdir / "killed-run.log"
+    with log_path.open("w") as log_file:
+        proc = subprocess.Popen(
+            [*SNAKEMAKE, *BASE_ARGS],
+            cwd=workdir,
+            stdout=log_file,
+            stderr=subprocess.STDOUT,
+            text=True,
+            start_new_session=True,  # own process group, like a shell job
+        )
+        try:
+            deadline = time.monotonic() + TIMEOUT
+            victim: dict[str, str] | None = None
+            while time.monotonic() < deadline and proc.poll() is None:
+                log = log_path.read_text()
+                finished = set(FINISHED.findall(log))
+                running = {
+                    jobid: job
+                    for jobid, job in _started_jobs(log).items()
+                    if job["rule"] == "train" and jobid not in finished
+                }
+                if running:
+                    jobid, victim = next(iter(running.items()))
+                    time.sleep(KILL_AFTER)
+                    if jobid not in set(FINISHED.findall(log_path.read_text())):
+                        break
+                    victim = None  # finished in the meantime: wait for the next one
+                time.sleep(0.2)
+            kill_time = time.time()
+        finally:
+            _kill_tree(proc)
+    log = log_path.read_text()
+    assert victim is not None, (
+        "no train job was caught running before the run ended; lower "
+        f"SWARMSCALE_E2E_KILL_AFTER or check the log:\n{log[-4000:]}"
+    )
+    return victim, kill_time, log
+
+
+def _train_outputs(job: dict[str, str]) -> list[str]:
+    return [p.strip() for p in job.get("output", "").split(",") if p.strip()]
+
+
+def test_kill_minus_nine_mid_train_then_resume_gives_identical_tables(
+    tmp_path: Path, request: pytest.FixtureRequest
+) -> None:
+    _need_dag()
+    killed = _copy_workflow(tmp_path / "killed")
+
+    # 1. Kill -9 the whole Snakemake process group while a train job runs.
+    victim, kill_time, killed_log = _kill_during_train(killed)
+    outputs = _train_outputs(victim)
+    assert outputs, f"could not read the killed job's outputs from:\n{killed_log[-3000:]}"
+    assert any(o.endswith("policy.pt") for o in outputs), outputs
+    assert not (killed / "results/tables/train.parquet").exists(), "DAG finished before the kill"
+
+    # 2. Nothing the killed job left is taken for complete: without
+    #    --rerun-incomplete Snakemake refuses its partial files, and a dry run
+    #    schedules the killed job again.
+    partial = [o for o in outputs if (killed / o).exists()]
+    strict = _run(killed, "--dry-run")
+    if partial:
+        assert strict.returncode != 0, "partial outputs were accepted as complete"
+        text = strict.stdout + strict.stderr
+        assert "IncompleteFilesException" in text, text[-3000:]
+        for path in partial:
+            assert path in text, f"{path} not reported incomplete:\n{text[-3000:]}"
+    plan = _run(killed, "--dry-run", "--rerun-incomplete")
+    _check_ok(plan, "dry run after the kill")
+    planned = _started_jobs(plan.stdout + plan.stderr)
+    assert any(
+        j["rule"] == "train" and j.get("wildcards") == victim.get("wildcards")
+        for j in planned.values()
+    ), f"killed job {victim} is not rescheduled:\n{plan.stdout[-3000:]}"
+
+    # 3. Resume with the same command. SIGKILL leaves Snakemake's directory
+    #    lock behind, so the documented recovery is --unlock, then the rerun.
+    _check_ok(_run(killed, "--unlock"), "snakemake --unlock")
+    resumed = _run(killed, "--rerun-incomplete")
+    _check_ok(resumed, "resumed run")
+    for path in outputs:
+        target = killed / path
+        assert target.exists(), f"{path} missing after the resume"
+        assert target.stat().st_mtime >= kill_time, f"{path} was not rewritten by the resume"
+    incomplete_dir = killed / ".snakemake" / "incomplete"
+    if incomplete_dir.is_dir():
+        left = [p for p in incomplete_dir.rglob("*") if p.is_file()]
+        assert not left, f"incomplete markers left after the resume: {left}"
+    done = _run(killed, "--dry-run")
+    _check_ok(done, "dry run after the resume")
+    assert "Nothing to be done" in done.stdout + done.stderr, done.stdout[-3000:]
+
+    # 4. Same values as a run that was never interrupted: the session's shared
+    #    smoke run (conftest.smoke_run) when there is one, else our own.
+    try:
+        clean = Path(request.getfixturevalue("smoke_run"))
+    except pytest.FixtureLookupError:
+        clean = _copy_workflow(tmp_path / "clean")
+        _check_ok(_run(clean), "uninterrupted run")
+    assert tables_equal(clean, killed, tables=("train", "eval")) == []
