@@ -8,7 +8,7 @@ import pandas as pd
 
 from swarmscale.analysis.ablation import compare_to_reference, degradation_beyond, summary_html
 from swarmscale.analysis.figures import fig_ablation
-from swarmscale.io import provenance, write_parquet
+from swarmscale.tables import provenance, write_parquet
 
 logging.basicConfig(filename=snakemake.log[0], filemode="w", level=logging.INFO)
 group = snakemake.wildcards.group

@@ -5,7 +5,7 @@ import logging
 import pandas as pd
 
 from swarmscale.analysis.claims import write_claims
-from swarmscale.io import provenance
+from swarmscale.tables import provenance
 
 logging.basicConfig(filename=snakemake.log[0], filemode="w", level=logging.INFO)
 tables = {"train": pd.read_parquet(snakemake.input.train),

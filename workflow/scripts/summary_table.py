@@ -5,8 +5,8 @@ from pathlib import Path
 
 import pandas as pd
 
-from swarmscale.io import provenance, write_parquet
 from swarmscale.analysis.summary import summary_rst, summary_table
+from swarmscale.tables import provenance, write_parquet
 
 logging.basicConfig(filename=snakemake.log[0], filemode="w", level=logging.INFO)
 table = summary_table(pd.read_parquet(snakemake.input.eval))

@@ -5,8 +5,8 @@ from pathlib import Path
 
 import pandas as pd
 
-from swarmscale.io import provenance, write_parquet
 from swarmscale.analysis.sensitivity import sensitivity_rst, verdict_sensitivity
+from swarmscale.tables import provenance, write_parquet
 
 logging.basicConfig(filename=snakemake.log[0], filemode="w", level=logging.INFO)
 tables = {name: pd.read_parquet(snakemake.input[name]) for name in ("train", "eval")}

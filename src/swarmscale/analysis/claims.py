@@ -427,7 +427,7 @@ def write_claims(
         The summary table.
 
     """
-    from swarmscale.io import write_parquet
+    from swarmscale.tables import write_parquet
 
     summary, detail = evaluate_claims(claims_path, tables)
     meta = dict(metadata or {})

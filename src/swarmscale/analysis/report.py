@@ -34,7 +34,7 @@ import numpy as np
 import pandas as pd
 
 from swarmscale.config import config_hash
-from swarmscale.io import PACKAGES, git_commit, package_versions, sha256_file
+from swarmscale.tables import PACKAGES, git_commit, package_versions, sha256_file
 
 logger = logging.getLogger(__name__)
 

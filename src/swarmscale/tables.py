@@ -1,10 +1,17 @@
-"""The one schema document: every column of every table the DAG writes.
+"""Tables on disk: every column of every table the DAG writes, and how a file appears.
 
 Each table has a typed :class:`pyarrow.Schema` whose fields carry their
 definition and unit in the field metadata (``description``, ``unit``).
 ``docs/METRICS.md`` is the human-readable glossary of the same fields;
-``tests/test_columns.py`` checks the two against each other both ways, and
-``python -m swarmscale.columns`` prints the glossary tables from the code.
+``tests/test_tables.py`` checks the two against each other both ways, and
+``python -m swarmscale.tables`` prints the glossary tables from the code.
+
+Every file the DAG writes appears under its final name only when complete:
+:func:`atomic_path` yields a temporary sibling and renames it into place on
+success, so a killed job never leaves a file that looks finished. The Parquet
+writers (:func:`write_table` for a schema'd table, :func:`write_parquet` for
+the statistics tables) carry provenance (:func:`provenance`) in the file's
+key-value metadata under ``swarmscale.*`` keys.
 
 Tables:
 
@@ -24,13 +31,91 @@ a baseline exchanges no messages.
 
 from __future__ import annotations
 
+import contextlib
+import hashlib
+import json
 import os
-from collections.abc import Mapping, Sequence
+import platform
+import subprocess
+from collections.abc import Iterable, Iterator, Mapping, Sequence
+from functools import lru_cache
+from importlib import metadata
 from pathlib import Path
+from typing import Any
 
 import pandas as pd
 import pyarrow as pa
 import pyarrow.parquet as pq
+
+__all__ = [
+    "EVAL_SCHEMA",
+    "TRAIN_SCHEMA",
+    "POSITIONS_SCHEMA",
+    "SCHEMAS",
+    "PACKAGES",
+    "SchemaError",
+    "atomic_path",
+    "describe",
+    "glossary_markdown",
+    "check_columns",
+    "to_table",
+    "write_table",
+    "write_parquet",
+    "write_text",
+    "read_metadata",
+    "provenance",
+    "package_versions",
+    "sha256_file",
+    "git_commit",
+]
+
+
+# --------------------------------------------------------------------------- writing atomically
+
+
+@contextlib.contextmanager
+def atomic_path(path: str | Path) -> Iterator[Path]:
+    """Yield a temporary sibling of ``path``; rename it to ``path`` when the block succeeds.
+
+    The parent directory is created. The sibling (``.<name>.tmp<pid>``) lives
+    in the same directory, so :func:`os.replace` is an atomic rename; if the
+    block raises, the sibling is removed and ``path`` is left as it was.
+
+    Args:
+        path: The final destination.
+
+    Yields:
+        The temporary path to write to.
+
+    Example:
+        >>> with atomic_path("results/x.txt") as tmp:  # doctest: +SKIP
+        ...     tmp.write_text("done")
+
+    """
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
+    try:
+        yield tmp
+        os.replace(tmp, path)
+    finally:
+        tmp.unlink(missing_ok=True)
+
+
+def write_text(path: str | Path, text: str) -> Path:
+    """Write UTF-8 ``text`` to ``path`` through :func:`atomic_path`.
+
+    Returns:
+        The destination path.
+
+    """
+    path = Path(path)
+    with atomic_path(path) as tmp:
+        tmp.write_text(text, encoding="utf-8")
+    return path
+
+
+# --------------------------------------------------------------------------- schemas
 
 
 def _field(name: str, type_: pa.DataType, unit: str, description: str) -> pa.Field:
@@ -122,8 +207,8 @@ TRAIN_SCHEMA = pa.schema(
         _field("collective_return", pa.float64(), "reward",
                "Reward summed over agents and steps of the training episode (with exploration)."),
         _field("td_loss", pa.float64(), "reward^2",
-               "Mean TD loss (the loss minimised by swarmscale.learn.train) over the gradient steps "
-               "taken while the episode's batch of train.num_envs concurrent episodes was "
+               "Mean TD loss (the loss minimised by swarmscale.learn.train) over the gradient "
+               "steps taken while the episode's batch of train.num_envs concurrent episodes was "
                "collected: one value shared by the episodes of that batch, not a per-episode "
                "value; NaN before learning starts."),
         _field("epsilon", pa.float64(), "probability",
@@ -241,7 +326,7 @@ def write_table(
 ) -> Path:
     """Conform ``data`` to ``schema`` and write it atomically with ``meta``.
 
-    Like :func:`swarmscale.io.write_parquet`, but the file's Arrow schema is
+    Like :func:`write_parquet`, but the file's Arrow schema is
     exactly ``schema`` (types and per-field descriptions), independent of how
     pandas would infer it.
 
@@ -249,21 +334,110 @@ def write_table(
         data: The rows.
         path: Destination (parent directories are created).
         schema: Target schema.
-        meta: String key-values for the file metadata (usually ``io.provenance``).
+        meta: String key-values for the file metadata (usually :func:`provenance`).
     """
     path = Path(path)
-    table = to_table(data, schema, where=str(path))
+    return _write_arrow(to_table(data, schema, where=str(path)), path, meta)
+
+
+def _write_arrow(table: pa.Table, path: Path, meta: Mapping[str, str] | None) -> Path:
     merged = dict(table.schema.metadata or {})
     merged.update({k.encode(): str(v).encode() for k, v in (meta or {}).items()})
     table = table.replace_schema_metadata(merged)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
-    try:
+    with atomic_path(path) as tmp:
         pq.write_table(table, tmp, compression="zstd")
-        os.replace(tmp, path)
-    finally:
-        tmp.unlink(missing_ok=True)
     return path
+
+
+def write_parquet(
+    df: pd.DataFrame, path: str | Path, meta: Mapping[str, str] | None = None
+) -> Path:
+    """Write ``df`` to ``path`` atomically with ``meta`` in the file's key-value metadata.
+
+    The Arrow schema is pandas' inference; tables with a schema here use
+    :func:`write_table` instead.
+
+    Args:
+        df: The rows (index is dropped).
+        path: Destination; parent directories are created.
+        meta: String key-values, usually from :func:`provenance`.
+
+    Returns:
+        The destination path.
+    """
+    return _write_arrow(pa.Table.from_pandas(df, preserve_index=False), Path(path), meta)
+
+
+def read_metadata(path: str | Path) -> dict[str, str]:
+    """The ``swarmscale.*`` key-value metadata of a Parquet file."""
+    raw = pq.read_schema(path).metadata or {}
+    return {
+        k.decode(): v.decode() for k, v in raw.items() if k.decode().startswith("swarmscale.")
+    }
+
+
+# --------------------------------------------------------------------------- provenance
+
+
+PACKAGES = (
+    "swarmscale", "torch", "torch-geometric", "vmas", "numpy", "pandas", "pyarrow", "scipy",
+    "statsmodels", "matplotlib", "seaborn", "mcap", "snakemake",
+)
+"""Packages whose versions every artefact records."""
+
+
+def package_versions(packages: Iterable[str] = PACKAGES) -> dict[str, str]:
+    """Installed versions of ``packages`` (``"not installed"`` when absent)."""
+    out = {}
+    for name in packages:
+        try:
+            out[name] = metadata.version(name)
+        except metadata.PackageNotFoundError:
+            out[name] = "not installed"
+    return out
+
+
+def sha256_file(path: str | Path, chunk: int = 1 << 20) -> str:
+    """Hex sha256 of a file's bytes."""
+    h = hashlib.sha256()
+    with open(path, "rb") as fh:
+        while block := fh.read(chunk):
+            h.update(block)
+    return h.hexdigest()
+
+
+@lru_cache(maxsize=1)
+def git_commit() -> str:
+    """The checkout's HEAD commit, or ``"unknown"`` outside a git work tree."""
+    try:
+        out = subprocess.run(
+            ["git", "rev-parse", "HEAD"], capture_output=True, text=True, timeout=5,
+            cwd=Path(__file__).resolve().parent,
+        )
+        return out.stdout.strip() or "unknown"
+    except (OSError, subprocess.SubprocessError):
+        return "unknown"
+
+
+def provenance(config: Mapping[str, Any] | None = None, **extra: Any) -> dict[str, str]:
+    """Provenance key-values: config (JSON) and its hash, versions, commit, host.
+
+    Values are strings (Parquet key-value metadata); ``extra`` is JSON-encoded
+    unless it is already a string.
+    """
+    from swarmscale.config import config_hash
+
+    meta = {
+        "swarmscale.versions": json.dumps(package_versions(), sort_keys=True),
+        "swarmscale.git_commit": git_commit(),
+        "swarmscale.python": platform.python_version(),
+    }
+    if config is not None:
+        meta["swarmscale.config"] = json.dumps(config, sort_keys=True, default=list)
+        meta["swarmscale.config_hash"] = config_hash(config)
+    for key, value in extra.items():
+        meta[f"swarmscale.{key}"] = value if isinstance(value, str) else json.dumps(value)
+    return meta
 
 
 if __name__ == "__main__":

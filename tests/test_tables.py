@@ -1,4 +1,4 @@
-"""docs/METRICS.md and swarmscale.columns describe the same columns, both ways."""
+"""docs/METRICS.md and swarmscale.tables describe the same columns, both ways; atomic writes."""
 
 import re
 from pathlib import Path
@@ -8,17 +8,19 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 import pytest
 
-from swarmscale.columns import (
+from swarmscale.evaluation.metrics import METRIC_COLUMNS
+from swarmscale.tables import (
     EVAL_SCHEMA,
     POSITIONS_SCHEMA,
     SCHEMAS,
     TRAIN_SCHEMA,
     SchemaError,
+    atomic_path,
     describe,
     to_table,
     write_table,
+    write_text,
 )
-from swarmscale.evaluation.metrics import METRIC_COLUMNS
 
 DOC = Path(__file__).resolve().parents[1] / "docs" / "METRICS.md"
 
@@ -110,3 +112,18 @@ def test_bench_columns_documented_both_ways():
     text = DOC.read_text().split("# Cost benchmark", 1)[1]
     names = re.findall(r"^\| `(\w+)` \|", text, flags=re.M)
     assert names == list(COLUMNS)
+
+
+def test_atomic_path_renames_on_success_and_cleans_up_on_failure(tmp_path):
+    dest = tmp_path / "sub" / "out.txt"
+    with atomic_path(dest) as tmp:
+        assert tmp.parent == dest.parent and tmp.name.startswith(".out.txt.tmp")
+        tmp.write_text("one")
+        assert not dest.exists()  # nothing under the final name until the block succeeds
+    assert dest.read_text() == "one"
+    with pytest.raises(RuntimeError), atomic_path(dest) as tmp:
+        tmp.write_text("half")
+        raise RuntimeError("killed")
+    assert dest.read_text() == "one"  # the finished file is untouched
+    assert sorted(p.name for p in dest.parent.iterdir()) == ["out.txt"]
+    assert write_text(dest, "two") == dest and dest.read_text() == "two"
