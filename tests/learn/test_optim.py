@@ -5,7 +5,6 @@ import torch
 
 from swarmscale.config import ModelConfig
 from swarmscale.learn.inductor import ShapeCompiled, check_compiler
-from swarmscale.policy.model import GraphQNetwork
 from swarmscale.learn.optim import (
     FlatAdam,
     adam_update,
@@ -14,6 +13,7 @@ from swarmscale.learn.optim import (
     parameter_layout,
     unflatten,
 )
+from swarmscale.policy.model import GraphQNetwork
 
 
 def test_flat_adam_and_adam_update_equal_torch_adam_bitwise():

@@ -2,8 +2,8 @@
 
 import torch
 
-from swarmscale.policy.baselines import BASELINE_POLICIES, GreedyPolicy, RandomPolicy, make_baseline
 from swarmscale.config import BASELINES, TaskConfig
+from swarmscale.policy.baselines import BASELINE_POLICIES, GreedyPolicy, RandomPolicy, make_baseline
 from swarmscale.sim.tasks import ACTION_FORCES
 
 

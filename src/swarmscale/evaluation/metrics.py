@@ -14,7 +14,7 @@ batch, computed in float64. Conventions (also in ``docs/METRICS.md``):
 * Obstacle metrics are NaN for a task without obstacle.
 
 The column names returned by :func:`episode_metrics` are the metric columns of
-:data:`swarmscale.columns.EVAL_SCHEMA`.
+:data:`swarmscale.tables.EVAL_SCHEMA`.
 """
 
 from __future__ import annotations

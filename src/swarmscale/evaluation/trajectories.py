@@ -39,7 +39,6 @@ from __future__ import annotations
 
 import colorsys
 import json
-import os
 from collections.abc import Iterator, Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -68,7 +67,7 @@ from foxglove.messages import (
 )
 from mcap.reader import make_reader
 
-from swarmscale.io import package_versions
+from swarmscale.tables import atomic_path, package_versions
 
 __all__ = [
     "EPISODE_GAP_STEPS",
@@ -248,8 +247,6 @@ def write_trajectories(
     path = Path(path)
     pos = checked_positions(positions)
     steps, episodes, n = pos.shape[0] - 1, pos.shape[1], pos.shape[2]
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
     meta = {k: v if isinstance(v, str) else json.dumps(v, sort_keys=True) for k, v in
             metadata.items()}
     meta["versions"] = json.dumps(package_versions(), sort_keys=True)
@@ -260,7 +257,7 @@ def write_trajectories(
     # a context of its own: the file gets exactly these channels, whatever else logs
     ctx = foxglove.Context()
     options = MCAPWriteOptions(profile="", compression_threads=0)  # single-threaded: same bytes
-    try:
+    with atomic_path(path) as tmp:
         writer = foxglove.open_mcap(tmp, allow_overwrite=True, context=ctx,
                                     writer_options=options)
         try:
@@ -274,9 +271,6 @@ def write_trajectories(
                 state.log(poses, log_time=ns)
         finally:
             writer.close()
-        os.replace(tmp, path)
-    finally:
-        tmp.unlink(missing_ok=True)
     return path
 
 

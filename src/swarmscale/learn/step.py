@@ -43,11 +43,16 @@ import torch
 from torch import Tensor, nn
 from torch.func import functional_call, grad_and_value, vmap
 
+from swarmscale.learn.inductor import ShapeCompiled
+from swarmscale.learn.optim import (
+    adam_update,
+    clip_coefficient,
+    flatten_parameters,
+    parameter_layout,
+)
 from swarmscale.policy.dense import NoDenseFormError, dense_form_error, dense_q
 from swarmscale.policy.graph import padded_to_edge_index
-from swarmscale.learn.inductor import ShapeCompiled
 from swarmscale.policy.model import GraphQNetwork
-from swarmscale.learn.optim import adam_update, clip_coefficient, flatten_parameters, parameter_layout
 
 log = logging.getLogger(__name__)
 

@@ -74,15 +74,15 @@ import pandas as pd
 import torch
 from torch import Tensor
 
-from swarmscale.policy.checkpoint import save_policy
 from swarmscale.config import SEEDS_PER_RUN, TRAIN_SEED_BASE, RunConfig
-from swarmscale.sim.env import ForceSwarmEnv, SwarmEnv
-from swarmscale.policy.graph import training_neighbours
-from swarmscale.io import provenance, write_parquet
-from swarmscale.policy.model import GraphQNetwork
 from swarmscale.learn.replay import ReplayBatch, ReplayBuffer
 from swarmscale.learn.step import SeedLearner, seeded_init, td_loss
+from swarmscale.policy.checkpoint import save_policy
+from swarmscale.policy.graph import training_neighbours
+from swarmscale.policy.model import GraphQNetwork
+from swarmscale.sim.env import ForceSwarmEnv, SwarmEnv
 from swarmscale.sim.tasks import goal_distance
+from swarmscale.tables import provenance, write_parquet
 
 log = logging.getLogger(__name__)
 
@@ -96,7 +96,7 @@ CURVE_COLUMNS = (
     "collective_return", "td_loss", "epsilon", "env_steps", "grad_steps", "wall_seconds",
     "val_return",
 )
-"""Columns of ``curve.parquet`` (defined in :data:`swarmscale.columns.TRAIN_SCHEMA`)."""
+"""Columns of ``curve.parquet`` (defined in :data:`swarmscale.tables.TRAIN_SCHEMA`)."""
 
 
 def train_episode_seed(seed: int, episode: int) -> int:

@@ -14,7 +14,7 @@ key                 value
 ``task``            task name; ``variant``: variant name; ``seed``: training seed
 ``best_episode``    the training episode after which these weights were validated
 ``val_return``      their mean validation return (collective, per episode)
-``versions``        package versions (:func:`swarmscale.io.package_versions`)
+``versions``        package versions (:func:`swarmscale.tables.package_versions`)
 ``extra``           free-form JSON-like dict (may be empty)
 ==================  ===========================================================
 
@@ -25,7 +25,6 @@ never leaves a ``policy.pt`` that looks complete.
 from __future__ import annotations
 
 import json
-import os
 from pathlib import Path
 from typing import Any
 
@@ -71,10 +70,9 @@ def save_policy(
         The destination path.
 
     """
-    from swarmscale.io import package_versions
+    from swarmscale.tables import atomic_path, package_versions
 
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
     payload = {
         "format": FORMAT,
         "format_version": FORMAT_VERSION,
@@ -89,9 +87,8 @@ def save_policy(
         "versions": package_versions(),
         "extra": _plain(extra or {}),
     }
-    tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
-    torch.save(payload, tmp)
-    os.replace(tmp, path)
+    with atomic_path(path) as tmp:
+        torch.save(payload, tmp)
     return path
 
 
