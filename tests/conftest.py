@@ -1,12 +1,15 @@
-"""Shared fixtures: the whole DAG on config/smoke.yaml, run once per test session."""
+"""Shared fixtures: the paper config; the whole smoke DAG, run once per session."""
 
 from __future__ import annotations
 
+import copy
 import os
 import shutil
 import subprocess
 import sys
+from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 import pytest
 
@@ -43,3 +46,16 @@ def smoke_run(tmp_path_factory) -> Path:
     snakemake(work, *SMOKE)
     snakemake(work, *SMOKE, "--report", "results/report.html")
     return work
+
+
+@pytest.fixture(scope="session")
+def paper_config() -> Callable[[], dict[str, Any]]:
+    """A factory of fresh copies of the repository's ``config/config.yaml``, as a dict.
+
+    Read once per session, relative to the repository (not the cwd); each call
+    returns a deep copy that a test may change before ``validate_config``.
+    """
+    from swarmscale.config import load_config
+
+    raw = load_config([ROOT / "config" / "config.yaml"])
+    return lambda: copy.deepcopy(raw)

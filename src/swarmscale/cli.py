@@ -8,7 +8,9 @@ the same validation, so a bad value fails here exactly as it fails in the DAG.
 from __future__ import annotations
 
 import argparse
+import ast
 import importlib
+import importlib.util
 import logging
 import sys
 from pathlib import Path
@@ -21,7 +23,7 @@ BENCHES = {
     "eval": "swarmscale.bench.eval",
     "cost": "swarmscale.bench.cost",
 }
-"""``swarmscale bench NAME`` -> module whose ``main(argv)`` runs it."""
+"""``swarmscale bench NAME`` -> module whose ``command(args)`` runs it."""
 
 
 def _add_config(parser: argparse.ArgumentParser) -> None:
@@ -57,12 +59,12 @@ def _cmd_train(args: argparse.Namespace) -> int:
 
 
 def _cmd_evaluate(args: argparse.Namespace) -> int:
-    from swarmscale.evaluation.evaluate import evaluate_job
+    from swarmscale.evaluation.evaluate import evaluate_group, job_paths
 
     study = _study(args)
-    evaluate_job(
-        study, args.task, args.variant, args.seed, args.n,
-        policy_path=args.policy, out_dir=Path(args.out), threads=args.threads,
+    evaluate_group(
+        study, args.task, args.variant, {(args.seed, args.n): job_paths(args.out)},
+        {args.seed: args.policy}, threads=args.threads,
     )
     return 0
 
@@ -93,9 +95,73 @@ def _cmd_view(args: argparse.Namespace) -> int:
     return 0
 
 
-def _cmd_bench(args: argparse.Namespace, rest: list[str]) -> int:
+def _cmd_bench(args: argparse.Namespace) -> int:
+    if args.name == "train":
+        for flag, value in (("--episodes", args.episodes),
+                            ("--reference-episodes", args.reference_episodes),
+                            ("--seeds", args.seeds)):
+            if value is not None and value < 1:
+                args.bench_parser.error(f"{flag}: must be >= 1, got {value}")
     module = importlib.import_module(BENCHES[args.name])
-    return int(module.main(rest) or 0)
+    return int(module.command(args) or 0)
+
+
+def _docstring(module: str) -> str:
+    """A module's docstring, read from its source without importing it (torch stays unloaded)."""
+    spec = importlib.util.find_spec(module)
+    if spec is None or spec.origin is None:
+        return ""
+    return ast.get_docstring(ast.parse(Path(spec.origin).read_text())) or ""
+
+
+def _add_bench(sub: argparse._SubParsersAction) -> None:
+    """``swarmscale bench train | eval | cost`` and their flags."""
+    bench = sub.add_parser("bench", help="benchmarks: train | eval | cost")
+    names = bench.add_subparsers(dest="name", required=True, metavar="{cost,eval,train}")
+
+    def add(name: str, help_: str) -> argparse.ArgumentParser:
+        p = names.add_parser(name, help=help_, description=_docstring(BENCHES[name]),
+                             formatter_class=argparse.RawDescriptionHelpFormatter,
+                             prog=f"swarmscale bench {name}")
+        p.set_defaults(bench_parser=p)
+        return p
+
+    p = add("cost", "Fig. 1 forward cost grid: table, theory fits, per-agent flatness")
+    p.add_argument("--configfile", nargs="+", default=[DEFAULT_CONFIG],
+                   help=f"config files, merged in order (default: {DEFAULT_CONFIG})")
+    p.add_argument("--out", default="results/bench/cost.parquet", help="output Parquet")
+    p.add_argument("--quick", action="store_true",
+                   help="the tiny grid of config/smoke.yaml's bench section (seconds)")
+    p.add_argument("--threads", type=int, default=1, help="torch threads (default 1)")
+    p.add_argument("--device", action="append", choices=["cpu", "cuda"],
+                   help="override bench.devices (repeatable)")
+
+    p = add("train", "training throughput: DGQL loop vs a reference loop")
+    p.add_argument("--episodes", type=int, default=None,
+                   help="episodes per seed of the swarmscale runs (default: the config's "
+                        "train.episodes, i.e. one full paper run)")
+    p.add_argument("--reference-episodes", type=int, default=30,
+                   help="episodes of the reference loop (default 30: its cost per "
+                        "episode is constant)")
+    p.add_argument("--seeds", type=int, default=8,
+                   help="seeds of the stacked job (default 8, the paper's)")
+    p.add_argument("--task", default="go_to_position")
+    p.add_argument("--configfile", dest="config", action="append", default=None,
+                   metavar="YAML",
+                   help=f"config merged on top of {DEFAULT_CONFIG} (repeatable, as "
+                        "snakemake --configfile)")
+    p.add_argument("--json", action="store_true", help="print the result as JSON")
+    p.add_argument("--child", action="store_true", help=argparse.SUPPRESS)
+
+    p = add("eval", "measured projection of every evaluation job of a study")
+    p.add_argument("--config", nargs="+", default=[DEFAULT_CONFIG])
+    p.add_argument("--sizes", nargs="+", type=int, default=None,
+                   help="sample swarm sizes (default: min, middle, max of evaluate.n_agents)")
+    p.add_argument("--cores", type=int, default=2)
+    p.add_argument("--no-group", action="store_true",
+                   help="skip timing the all-seeds-in-one-batch layout (evaluate_group)")
+    p.add_argument("--efficiency", type=float, default=0.75,
+                   help="parallel efficiency of --cores one-thread jobs (DESIGN.md: 1.5/2)")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -132,8 +198,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--speed", type=float, default=1.0, help="playback speed (inf: no pauses)")
     p.add_argument("--loops", type=int, default=0, help="times to play (0: until Ctrl-C)")
 
-    p = sub.add_parser("bench", help="benchmarks: train | eval | cost (extra args pass through)")
-    p.add_argument("name", choices=sorted(BENCHES))
+    _add_bench(sub)
     return parser
 
 
@@ -141,18 +206,14 @@ def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``swarmscale`` console script."""
     argv = list(sys.argv[1:] if argv is None else argv)
     parser = build_parser()
-    args, rest = parser.parse_known_args(argv)
-    if rest and args.command != "bench":
-        parser.error(f"unrecognized arguments: {' '.join(rest)}")
+    args = parser.parse_args(argv)
     logging.basicConfig(
         level=logging.DEBUG if args.verbose else logging.INFO,
         format="%(asctime)s %(name)s %(levelname)s %(message)s",
     )
     try:
-        if args.command == "bench":
-            return _cmd_bench(args, rest)
         return {"validate": _cmd_validate, "train": _cmd_train, "evaluate": _cmd_evaluate,
-                "view": _cmd_view}[args.command](args)
+                "view": _cmd_view, "bench": _cmd_bench}[args.command](args)
     except ConfigError as err:
         print(f"swarmscale: error: {err}", file=sys.stderr)
         return 2

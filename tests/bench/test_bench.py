@@ -1,4 +1,4 @@
-"""Cost microbenchmarks (issue 5): formulas, counters, fit, and a tiny grid end to end."""
+"""Cost microbenchmarks: formulas, counters, fit, and a tiny grid end to end."""
 
 import math
 
@@ -7,12 +7,15 @@ import pandas as pd
 import pytest
 import torch
 
-from swarmscale.bench.cost import cost as bench
+from swarmscale.aggregate import aggregate_bench
+from swarmscale.bench import cost as bench
+from swarmscale.bench import cost_fit
+from swarmscale.cli import main
 from swarmscale.config import ConfigError, ModelConfig
 from swarmscale.policy.execute import DecentralisedPolicy, centralised_q
 from swarmscale.policy.graph import knn_neighbours, neighbours_to_edge_index
-from swarmscale.io import read_metadata
 from swarmscale.policy.model import GraphQNetwork
+from swarmscale.tables import read_metadata
 
 TINY = dict(
     n_agents=(10, 20), hidden=(8,), k=(1, 2), layers=(1,), base_n_agents=10,
@@ -54,14 +57,14 @@ def test_theory_cost_by_hand():
 
 def test_fit_recovers_a_and_b_exactly():
     x = np.array([1.0, 10.0, 100.0, 1e4, 1e6])
-    fit = bench.fit_linear(x, 3e-9 * x + 2e-4)
+    fit = cost_fit.fit_linear(x, 3e-9 * x + 2e-4)
     assert fit.a == pytest.approx(3e-9, rel=1e-9)
     assert fit.b == pytest.approx(2e-4, rel=1e-9)
     assert fit.r2 == pytest.approx(1.0)
-    noisy = bench.fit_linear([0, 1, 2, 3], [0, 1, 0, 1])
+    noisy = cost_fit.fit_linear([0, 1, 2, 3], [0, 1, 0, 1])
     assert noisy.r2 == pytest.approx(0.2) and noisy.a == pytest.approx(0.2)
     with pytest.raises(ValueError):
-        bench.fit_linear([1.0], [2.0])
+        cost_fit.fit_linear([1.0], [2.0])
 
 
 def test_grid_is_one_factor_at_a_time_around_the_model():
@@ -149,24 +152,24 @@ def test_tiny_grid_table(tiny_table):
 
 
 def test_summary_and_output(tiny_table, tmp_path):
-    summary = bench.summarise(tiny_table)
+    summary = cost_fit.summarise(tiny_table)
     assert set(summary["per_agent_ratio"]) == {"ego", "ego_batch", "swarm", "act"}
     assert math.isfinite(summary["r2_time_vs_n"])
-    text = bench.format_summary(summary)
+    text = cost_fit.format_summary(summary)
     assert "R^2" in text and "agents/s" in text
     out = bench.write_cost_table(tiny_table, tmp_path / "cost.parquet", {"bench": {}}, summary)
     back = pd.read_parquet(out)
     assert list(back.columns) == list(bench.COLUMNS) and len(back) == len(tiny_table)
     meta = read_metadata(out)
     assert "swarmscale.bench_summary" in meta and "swarmscale.versions" in meta
-    table = bench.aggregate_bench([out], tmp_path / "tables" / "bench.parquet")
+    table = aggregate_bench([out], tmp_path / "tables" / "bench.parquet")
     agg = pd.read_parquet(table)
     assert len(agg) == len(back) and list(agg.columns) == list(bench.COLUMNS)
 
 
-def test_main_quick(tmp_path, capsys):
+def test_cli_quick_runs_the_smoke_grid(tmp_path, capsys):
     out = tmp_path / "cost.parquet"
-    assert bench.main(["cost", "--quick", "--out", str(out), "--device", "cpu"]) == 0
+    assert main(["bench", "cost", "--quick", "--out", str(out), "--device", "cpu"]) == 0
     assert out.exists()
     text = capsys.readouterr().out
     assert "theory fit" in text and "per-agent" in text
@@ -188,11 +191,11 @@ def _synthetic_table(time_of):
 def test_two_constant_fit_and_exponents_on_synthetic_times():
     df = _synthetic_table(lambda p, e, c: 2e-9 * p.layers * p.n_agents * p.hidden**2
                           + 5e-8 * p.layers * e * p.hidden + 1e-4)
-    two = bench.fit_two_terms(df)
+    two = cost_fit.fit_two_terms(df)
     assert two["a_v"] == pytest.approx(2e-9, rel=1e-6)
     assert two["a_e"] == pytest.approx(5e-8, rel=1e-6)
     assert two["b"] == pytest.approx(1e-4, rel=1e-6) and two["r2"] == pytest.approx(1.0)
-    exact = bench.axis_exponents(_synthetic_table(lambda p, e, c: 3e-9 * c))
+    exact = cost_fit.axis_exponents(_synthetic_table(lambda p, e, c: 3e-9 * c))
     for sweep, e in exact.items():
         assert e["measured"] == pytest.approx(e["theory"]), sweep
     assert exact["n"]["theory"] == pytest.approx(1.0) and exact["K"]["theory"] == pytest.approx(1.0)

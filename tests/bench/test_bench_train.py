@@ -2,7 +2,8 @@
 
 import pytest
 
-from swarmscale.bench.cost import train as bench_train
+from swarmscale.bench import train as bench_train
+from swarmscale.cli import main
 
 
 @pytest.mark.slow
@@ -33,8 +34,8 @@ def test_bench_train_reports_consistent_figures(tmp_path):
 
 def test_bench_train_rejects_bad_counts(capsys):
     with pytest.raises(SystemExit):
-        bench_train.main(["--episodes", "0"])
+        main(["bench", "train", "--episodes", "0"])
     assert "--episodes: must be >= 1" in capsys.readouterr().err
     with pytest.raises(SystemExit):
-        bench_train.main(["--seeds", "0"])
+        main(["bench", "train", "--seeds", "0"])
     assert "--seeds: must be >= 1" in capsys.readouterr().err

@@ -7,23 +7,19 @@ import pytest
 import torch
 
 from swarmscale.aggregate import aggregate
-from swarmscale.policy.checkpoint import CheckpointError, save_policy
-from swarmscale.columns import EVAL_SCHEMA, POSITIONS_SCHEMA, SchemaError
-from swarmscale.config import ConfigError, load_config, validate_config
-from swarmscale.evaluation.evaluate import episode_seeds, evaluate
-from swarmscale.io import read_metadata
-from swarmscale.policy.model import GraphQNetwork
+from swarmscale.config import ConfigError, validate_config
+from swarmscale.evaluation.evaluate import episode_seeds, evaluate_group, job_paths
 from swarmscale.evaluation.trajectories import read_episode
+from swarmscale.policy.checkpoint import CheckpointError, save_policy
+from swarmscale.policy.model import GraphQNetwork
+from swarmscale.tables import EVAL_SCHEMA, POSITIONS_SCHEMA, SchemaError, read_metadata
 
 EPISODES, RECORD, STEPS = 3, 2, 4
 
 
 @pytest.fixture(scope="module")
-def study():
-    from pathlib import Path
-
-    root = Path(__file__).resolve().parents[2]
-    cfg = load_config([root / "config" / "config.yaml"])
+def study(paper_config):
+    cfg = paper_config()
     cfg["env"]["max_steps"] = STEPS
     cfg["evaluate"].update(episodes=EPISODES, record_episodes=RECORD)
     return validate_config(cfg)
@@ -38,17 +34,11 @@ def policy(study, tmp_path_factory):
     return path
 
 
-def outputs(root):
-    return {
-        "episodes_path": root / "episodes.parquet",
-        "positions_path": root / "positions.parquet",
-        "mcap_path": root / "trajectories.mcap",
-    }
-
-
 def run_eval(study, root, variant="dgql", policy_path=None, n=5, task="obstacle_avoidance",
              seed=0):
-    return evaluate(study, task, variant, seed, n, policy_path, **outputs(root))
+    """One (seed, N) job written to ``root`` under the DAG's names; its episodes table."""
+    out = evaluate_group(study, task, variant, {(seed, n): job_paths(root)}, {seed: policy_path})
+    return out[(seed, n)]
 
 
 def test_outputs_schema_and_values(study, policy, tmp_path):
@@ -157,12 +147,11 @@ def test_episode_seed_formula():
 
 def test_episodes_are_paired_across_sizes(study, tmp_path):
     """Episode e starts from the same centre at every N; the grid around it has N agents."""
-    from swarmscale.evaluation.evaluate import evaluate_sizes
     from swarmscale.sim.tasks import grid_offsets, start_centre
 
-    outs = {n: tuple(outputs(tmp_path / str(n)).values()) for n in (4, 9)}
-    frames = evaluate_sizes(study, "go_to_position", "greedy", 0, outs, None)
-    a, b = frames[4], frames[9]
+    outs = {(0, n): job_paths(tmp_path / str(n)) for n in (4, 9)}
+    frames = evaluate_group(study, "go_to_position", "greedy", outs, {0: None})
+    a, b = frames[(0, 4)], frames[(0, 9)]
     assert a.episode_seed.tolist() == b.episode_seed.tolist()
     assert a[["start_x", "start_y"]].to_numpy().tolist() == b[["start_x", "start_y"]].to_numpy(
     ).tolist()
@@ -171,19 +160,15 @@ def test_episodes_are_paired_across_sizes(study, tmp_path):
     c0 = start_centre(task, int(a.episode_seed[0]))
     assert c0.tolist() == pytest.approx([a.start_x[0], a.start_y[0]])
     # the recorded start state is the N-agent grid laid around that centre
-    pos = pd.read_parquet(outs[9][1])
+    pos = pd.read_parquet(outs[(0, 9)][1])
     first = pos[(pos.episode == 0) & (pos.step == 0)].sort_values("agent")[["x", "y"]].to_numpy()
     expected = (c0 + grid_offsets(9, task.spacing)).numpy()
     assert first == pytest.approx(expected, abs=1e-6)
 
 
-def test_evaluate_sizes_equals_one_job_per_size(study, policy, tmp_path):
-    from swarmscale.evaluation.evaluate import evaluate_sizes
-
-    outs = {n: tuple(outputs(tmp_path / "group" / str(n)).values()) for n in (4, 6)}
-    for paths in outs.values():
-        paths[0].parent.mkdir(parents=True)
-    evaluate_sizes(study, "obstacle_avoidance", "dgql", 0, outs, policy)
+def test_several_sizes_in_one_call_equal_one_job_per_size(study, policy, tmp_path):
+    outs = {(0, n): job_paths(tmp_path / "group" / str(n)) for n in (4, 6)}
+    evaluate_group(study, "obstacle_avoidance", "dgql", outs, {0: policy})
     for n in (4, 6):
         run_eval(study, tmp_path / "single" / str(n), policy_path=policy, n=n)
         for f in ("episodes.parquet", "positions.parquet"):
@@ -193,19 +178,15 @@ def test_evaluate_sizes_equals_one_job_per_size(study, policy, tmp_path):
             )
 
 
-def test_evaluate_sizes_validates_every_size_first(study, policy, tmp_path):
-    from swarmscale.evaluation.evaluate import evaluate_sizes
-
-    outs = {n: tuple(outputs(tmp_path / str(n)).values()) for n in (4, 1)}
+def test_every_size_is_validated_before_any_work(study, policy, tmp_path):
+    outs = {(0, n): job_paths(tmp_path / str(n)) for n in (4, 1)}
     with pytest.raises(ValueError, match=r"at least 2 agents, got \[1\]"):
-        evaluate_sizes(study, "obstacle_avoidance", "dgql", 0, outs, policy)
+        evaluate_group(study, "obstacle_avoidance", "dgql", outs, {0: policy})
     assert list(tmp_path.iterdir()) == []
 
 
 @pytest.mark.parametrize("variant", ["dgql", "random"])
 def test_evaluate_group_across_seeds_equals_one_job_each(study, tmp_path, variant):
-    from swarmscale.evaluation.evaluate import evaluate_group
-
     paths = {}
     for s in (0, 1):
         run = study.run("obstacle_avoidance", "dgql", s)
@@ -213,10 +194,7 @@ def test_evaluate_group_across_seeds_equals_one_job_each(study, tmp_path, varian
         paths[s] = save_policy(tmp_path / f"p{s}.pt", GraphQNetwork(run.model), run, 0, 0.0)
         if variant != "dgql":
             paths[s] = None
-    outs = {(s, n): tuple(outputs(tmp_path / "group" / f"{s}-{n}").values())
-            for s in (0, 1) for n in (3, 5)}
-    for p in outs.values():
-        p[0].parent.mkdir(parents=True)
+    outs = {(s, n): job_paths(tmp_path / "group" / f"{s}-{n}") for s in (0, 1) for n in (3, 5)}
     evaluate_group(study, "obstacle_avoidance", variant, outs, paths)
     for s, n in outs:
         one = run_eval(study, tmp_path / "single" / f"{s}-{n}", variant=variant,
@@ -229,10 +207,8 @@ def test_evaluate_group_across_seeds_equals_one_job_each(study, tmp_path, varian
         )
 
 
-def test_evaluate_job_writes_dag_file_names(study, tmp_path):
-    from swarmscale.evaluation.evaluate import evaluate_job
-
-    evaluate_job(study, "go_to_position", "greedy", 0, 3, None, tmp_path / "job")
+def test_job_paths_are_the_dag_file_names(study, tmp_path):
+    run_eval(study, tmp_path / "job", variant="greedy", n=3, task="go_to_position")
     names = sorted(p.name for p in (tmp_path / "job").iterdir())
     assert names == ["episodes.parquet", "positions.parquet", "trajectories.mcap"]
 

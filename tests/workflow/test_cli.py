@@ -32,3 +32,21 @@ def test_missing_config_file(capsys):
 def test_unknown_argument_is_rejected():
     with pytest.raises(SystemExit):
         main(["validate", "--bogus"])
+
+
+def test_bench_subcommands_own_their_flags():
+    from swarmscale.cli import build_parser
+
+    parser = build_parser()
+    cost = parser.parse_args(["bench", "cost", "--quick", "--device", "cpu", "--threads", "2"])
+    assert (cost.name, cost.quick, cost.device, cost.threads) == ("cost", True, ["cpu"], 2)
+    assert cost.configfile == ["config/config.yaml"] and cost.out == "results/bench/cost.parquet"
+    train = parser.parse_args(["bench", "train", "--episodes", "3", "--configfile", "a.yaml"])
+    assert (train.episodes, train.reference_episodes, train.seeds) == (3, 30, 8)
+    assert train.config == ["a.yaml"] and not train.child
+    ev = parser.parse_args(["bench", "eval", "--sizes", "10", "20", "--no-group"])
+    assert (ev.sizes, ev.no_group, ev.cores, ev.config) == ([10, 20], True, 2,
+                                                           ["config/config.yaml"])
+    with pytest.raises(SystemExit):
+        parser.parse_args(["bench", "cost", "--bogus"])
+

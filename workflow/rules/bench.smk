@@ -1,7 +1,8 @@
-# Fig. 1 cost microbenchmarks (paper Section 4.3, issue 5): forward time of the
-# graph Q-network over the `bench:` grid (N, d, k, K sweeps), centralised and
+# Fig. 1 cost microbenchmarks (paper Section 4.3): forward time of the graph
+# Q-network over the `bench:` grid (N, d, k, K sweeps), centralised and
 # decentralised (Algorithm 2), message counts, and the least-squares fit of
-# time = a K(|V| d^2 + |E| d) + b. Logic: swarmscale.bench.cost.
+# time = a K(|V| d^2 + |E| d) + b. Logic: swarmscale.bench.cost (grid),
+# swarmscale.bench.cost_fit (fits), swarmscale.aggregate.aggregate_bench (table).
 
 
 rule bench_cost:
@@ -13,7 +14,6 @@ rule bench_cost:
         f"{RESULTS}/benchmarks/bench/cost.tsv"
     params:
         bench=STUDY.raw.get("bench", {}),
-        model=STUDY.raw["model"],
     threads: 1
     script:
         "../scripts/bench_cost.py"

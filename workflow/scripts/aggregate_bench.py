@@ -2,7 +2,7 @@
 
 import logging
 
-from swarmscale.bench.cost import aggregate_bench
+from swarmscale.aggregate import aggregate_bench
 
 logging.basicConfig(filename=snakemake.log[0], filemode="w", level=logging.INFO)
 aggregate_bench(snakemake.input, snakemake.output[0])

@@ -46,8 +46,9 @@ time the benchmark is descheduled.
 edges used by the timed call (``ego``: 1 and kk; ``ego_batch``: batch_agents
 and batch_agents kk). The fit ``median_s = a theory_cost + b`` is ordinary
 least squares on the raw times, per (path, method, device), so the largest
-calls dominate it; :func:`summarise` adds per-axis R^2, local exponents and a
-two-constant fit that separate the terms.
+calls dominate it (:mod:`swarmscale.bench.cost_fit`, whose :func:`summarise
+<swarmscale.bench.cost_fit.summarise>` adds per-axis R^2, local exponents and
+a two-constant fit that separate the terms).
 
 Grid: one-factor-at-a-time sweeps around a base point (``sweep`` column:
 n, d, k, K). The base point is the study's model (paper: d = 32, k = 5,
@@ -71,16 +72,13 @@ Communication per agent per step: the formula columns (``messages_per_agent
 payload: round 1 sends the raw observation (6 floats, not d) and GCN adds the
 sender's degree (one float), see :func:`counted_bytes_formula`.
 
-Timing: every case is prepared and warmed up (``warmup`` untimed calls), then
-the whole grid is measured in ``rounds`` interleaved rounds, so that a burst
-of load from other jobs spreads over the grid instead of biasing one point.
-Per round and clock a case gets :class:`torch.utils.benchmark.Timer`
-``blocked_autorange(min_run_time)``; a call slower than ``min_run_time`` gets
-single calls instead (``min_repeats`` over all rounds, within
-``max_run_time``). Median and interquartile range over the pooled blocks,
-under :func:`torch.inference_mode`, with ``threads`` torch threads (the
-rule's ``threads``), on CPU and on CUDA when available and listed in
-``bench.devices``.
+Timing (:mod:`swarmscale.bench.timing`): every case is prepared and warmed
+up (``warmup`` untimed calls), then the whole grid is measured in ``rounds``
+interleaved rounds, so that a burst of load from other jobs spreads over the
+grid instead of biasing one point. Median and interquartile range over the
+pooled blocks, under :func:`torch.inference_mode`, with ``threads`` torch
+threads (the rule's ``threads``), on CPU and on CUDA when available and
+listed in ``bench.devices``.
 """
 
 from __future__ import annotations
@@ -89,10 +87,7 @@ import argparse
 import dataclasses
 import itertools
 import logging
-import os
-import platform
-import time
-from collections.abc import Callable, Iterable, Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
@@ -103,8 +98,9 @@ import numpy as np
 import pandas as pd
 import torch
 from torch import Tensor
-from torch.utils.benchmark import Timer
 
+from swarmscale.bench.cost_fit import add_fit, format_summary, full_summary
+from swarmscale.bench.timing import Case, machine_description, versions
 from swarmscale.config import ConfigError, ModelConfig
 from swarmscale.policy.graph import neighbours_to_edge_index
 from swarmscale.policy.model import GraphQNetwork
@@ -235,23 +231,6 @@ class BenchConfig:
         return cls(**raw)
 
 
-QUICK = {
-    "n_agents": [10, 20, 40],
-    "hidden": [8, 16],
-    "k": [1, 2],
-    "layers": [1, 2],
-    "base_n_agents": 20,
-    "decentralised_n": [10, 20, 40],
-    "max_agents_timed": 8,
-    "batch_agents": 64,
-    "min_run_time": 0.005,
-    "min_repeats": 2,
-    "rounds": 2,
-    "warmup": 1,
-}
-"""Overrides of ``--quick``: a tiny grid that runs in seconds."""
-
-
 @dataclass(frozen=True)
 class GridPoint:
     """One configuration of the grid and the sweep it belongs to."""
@@ -352,177 +331,6 @@ def benchmark_graph(n: int, k: int, seed: int) -> tuple[Tensor, Tensor]:
     return torch.as_tensor(pos, dtype=torch.float32), torch.as_tensor(nbr)
 
 
-@dataclass(frozen=True)
-class Timing:
-    """Median and interquartile range of the per-call times of one measurement."""
-
-    median_s: float
-    """Median per-call wall time (s)."""
-    iqr_s: float
-    """Interquartile range of the per-call wall times (s)."""
-    n_repeats: int
-    """Measured blocks (pooled over rounds)."""
-    min_s: float = float("nan")
-    """Fastest block's per-call wall time (s)."""
-    cpu_median_s: float = float("nan")
-    """Median per-call CPU time of the calling thread (s; NaN on cuda)."""
-    cpu_iqr_s: float = float("nan")
-    """Interquartile range of the per-call CPU times (s)."""
-
-    @classmethod
-    def from_times(cls, wall: Sequence[float], cpu: Sequence[float] = ()) -> Timing:
-        """Summarise pooled per-call times (``cpu`` may be empty)."""
-        w = np.asarray(wall, dtype=np.float64)
-        q1, med, q3 = np.percentile(w, [25, 50, 75])
-        c1 = cm = c3 = float("nan")
-        if len(cpu):
-            c1, cm, c3 = np.percentile(np.asarray(cpu, dtype=np.float64), [25, 50, 75])
-        return cls(float(med), float(q3 - q1), int(w.size), float(w.min()), float(cm),
-                   float(c3 - c1))
-
-
-def _sync(device: str) -> None:
-    if device == "cuda":
-        torch.cuda.synchronize()
-
-
-class _Case:
-    """One (configuration, device, method) to time, measured in rounds."""
-
-    def __init__(self, fn: Callable[[], Any], device: str, label: str):
-        self.fn = fn
-        self.device = device
-        self.label = label
-        self.wall: list[float] = []
-        self.cpu: list[float] = []
-        self.call_s = 0.0
-
-    def warm(self, warmup: int, slow_s: float = float("inf")) -> None:
-        """Run up to ``max(warmup, 1)`` untimed calls; the last one estimates the call time.
-
-        A call slower than ``slow_s`` is its own warm-up (no further calls).
-        """
-        for _ in range(max(warmup, 1)):
-            t0 = time.perf_counter()
-            self.fn()
-            _sync(self.device)
-            self.call_s = time.perf_counter() - t0
-            if self.call_s > slow_s:
-                break
-
-    def measure_round(self, *, min_run_time: float, max_run_time: float, calls: int,
-                      per_round: int, threads: int) -> None:
-        """Add one round of wall (and, on cpu, thread CPU) times.
-
-        Fast calls: ``Timer.blocked_autorange(min_run_time)`` once per clock. Calls
-        slower than ``min_run_time``: single calls timed on both clocks at once,
-        ``per_round`` of them (at most what fits ``max_run_time``, at least one)
-        until the case has ``calls`` in all, then none.
-        """
-        if self.call_s <= min_run_time:
-            glb = {"fn": self.fn}
-            wall = Timer(stmt="fn()", globals=glb, num_threads=threads)
-            self.wall += wall.blocked_autorange(min_run_time=min_run_time).times
-            if self.device == "cpu":
-                cpu = Timer(stmt="fn()", globals=glb, num_threads=threads,
-                            timer=time.thread_time)
-                self.cpu += cpu.blocked_autorange(min_run_time=min_run_time).times
-            return
-        left = calls - len(self.wall)
-        if left <= 0:
-            return
-        n = min(left, max(1, min(per_round, int(max_run_time // max(self.call_s, 1e-9)))))
-        with common_threads(threads):
-            for _ in range(n):
-                w0, c0 = time.perf_counter(), time.thread_time()
-                self.fn()
-                _sync(self.device)
-                self.wall.append(time.perf_counter() - w0)
-                if self.device == "cpu":
-                    self.cpu.append(time.thread_time() - c0)
-
-    def timing(self) -> Timing:
-        """Pooled summary of every round."""
-        return Timing.from_times(self.wall, self.cpu)
-
-
-@contextmanager
-def common_threads(threads: int):
-    """Run with ``threads`` torch intra-op threads (restored afterwards)."""
-    before = torch.get_num_threads()
-    torch.set_num_threads(threads)
-    try:
-        yield
-    finally:
-        torch.set_num_threads(before)
-
-
-def measure(fn: Callable[[], Any], *, min_run_time: float, min_repeats: int = 3,
-            warmup: int = 1, threads: int = 1, rounds: int = 1,
-            max_run_time: float = 10.0, device: str = "cpu") -> Timing:
-    """Time ``fn()`` alone: ``warmup`` calls, then ``rounds`` measurement rounds.
-
-    See :meth:`_Case.measure_round`; :func:`run_cost_bench` interleaves the rounds
-    of all cases instead, so that a burst of load on the machine spreads over
-    the grid rather than hitting one configuration.
-    """
-    case = _Case(fn, device, "measure")
-    with torch.inference_mode():
-        case.warm(warmup, min_run_time)
-        for _ in range(rounds):
-            case.measure_round(min_run_time=min_run_time, max_run_time=max_run_time / rounds,
-                               calls=min_repeats, per_round=-(-min_repeats // rounds),
-                               threads=threads)
-    return case.timing()
-
-
-@dataclass(frozen=True)
-class Fit:
-    """Least-squares fit ``y = a x + b``."""
-
-    a: float
-    """Slope."""
-    b: float
-    """Intercept."""
-    r2: float
-    """Coefficient of determination."""
-
-
-def fit_linear(x: Sequence[float], y: Sequence[float]) -> Fit:
-    """Ordinary least squares ``y = a x + b`` (numpy ``lstsq``) and its R^2.
-
-    Shapes:
-        x: (n,); y: (n,) with n >= 2
-    """
-    xa = np.asarray(x, dtype=np.float64)
-    ya = np.asarray(y, dtype=np.float64)
-    if xa.shape != ya.shape or xa.ndim != 1 or xa.size < 2:
-        raise ValueError(f"fit_linear: need two equal 1-d arrays of >= 2 values, got {xa.shape}")
-    design = np.stack([xa, np.ones_like(xa)], axis=1)
-    (a, b), *_ = np.linalg.lstsq(design, ya, rcond=None)
-    ss_res = float(np.sum((ya - (a * xa + b)) ** 2))
-    ss_tot = float(np.sum((ya - ya.mean()) ** 2))
-    r2 = 1.0 - ss_res / ss_tot if ss_tot > 0 else (1.0 if ss_res == 0 else 0.0)
-    return Fit(float(a), float(b), float(r2))
-
-
-def machine_description(device: str) -> str:
-    """Platform, processor and CPU count (and the GPU's name on cuda)."""
-    cpu = platform.processor() or platform.machine()
-    try:
-        with open("/proc/cpuinfo") as fh:
-            for line in fh:
-                if line.startswith("model name"):
-                    cpu = line.split(":", 1)[1].strip()
-                    break
-    except OSError:
-        pass
-    text = f"{platform.platform()}; {cpu}; cpus={os.cpu_count()}"
-    if device == "cuda":
-        text += f"; gpu={torch.cuda.get_device_name()}"
-    return text
-
-
 def _bench_model(model: ModelConfig, point: GridPoint, tie_head: bool) -> ModelConfig:
     return dataclasses.replace(
         model, hidden=point.hidden, k=point.k, layers=point.layers,
@@ -614,12 +422,6 @@ def ego_batch_fn(policy: Any, hs: list[Tensor], nbr: Tensor, agents: Tensor
     return step
 
 
-def _versions() -> tuple[str, str]:
-    import torch_geometric
-
-    return torch.__version__, torch_geometric.__version__
-
-
 def run_cost_bench(bench: BenchConfig, model: ModelConfig, threads: int = 1) -> pd.DataFrame:
     """Time every grid point on every available device; fit the theory per method.
 
@@ -647,15 +449,15 @@ def run_cost_bench(bench: BenchConfig, model: ModelConfig, threads: int = 1) -> 
     skipped = sorted(set(bench.devices) - set(devices))
     if skipped:
         log.info("devices %s not available: skipped", skipped)
-    torch_version, pyg_version = _versions()
+    torch_version, pyg_version = versions()
     points = grid(bench, model)
     sensing = _Sensing()
-    prepared: list[tuple[dict[str, Any], _Case]] = []
+    prepared: list[tuple[dict[str, Any], Case]] = []
     rows: list[dict[str, Any]] = []
     with torch.inference_mode(), sensing.patched():
         for device in devices:
             machine = machine_description(device)
-            cases: dict[tuple[int, int, int, int], list[tuple[dict[str, Any], _Case]]] = {}
+            cases: dict[tuple[int, int, int, int], list[tuple[dict[str, Any], Case]]] = {}
             for point in points:
                 if point.key not in cases:
                     cases[point.key] = _prepare_point(
@@ -724,7 +526,7 @@ class _Sensing:
 
 
 def _prepare_point(point: GridPoint, bench: BenchConfig, model: ModelConfig, device: str,
-                   policy_cls: Any, sensing: _Sensing) -> list[tuple[dict[str, Any], _Case]]:
+                   policy_cls: Any, sensing: _Sensing) -> list[tuple[dict[str, Any], Case]]:
     """Build one configuration's network, graph and inputs, and one case per method."""
     cfg = _bench_model(model, point, bench.tie_head_width)
     n = point.n_agents
@@ -759,7 +561,7 @@ def _prepare_point(point: GridPoint, bench: BenchConfig, model: ModelConfig, dev
         }
 
     out = [(record("centralised", "batched", n, n),
-            _Case(lambda: net(x, edge_index), device, f"batched {label}"))]
+            Case(lambda: net(x, edge_index), device, f"batched {label}"))]
     if policy_cls is None:
         return out
     policy = policy_cls(net)
@@ -776,245 +578,28 @@ def _prepare_point(point: GridPoint, bench: BenchConfig, model: ModelConfig, dev
                "bytes_counted": int(policy.bytes_per_agent)}
     base.update(counted)
     out[0][0].update(counted)
-    out.append((record("decentralised", "swarm", n, n), _Case(swarm, device, f"swarm {label}")))
+    out.append((record("decentralised", "swarm", n, n), Case(swarm, device, f"swarm {label}")))
     if n in bench.decentralised_n:
         out.append((record("decentralised", "act", n, n),
-                    _Case(lambda: policy.act(obs, point.k), device, f"act {label}")))
+                    Case(lambda: policy.act(obs, point.k), device, f"act {label}")))
     rng = np.random.default_rng(bench.seed)
     sampled = min(n, bench.max_agents_timed)
     agents = rng.choice(n, size=sampled, replace=False)
     hs = _layer_inputs(net, x, edge_index)
     step = ego_step_fn(policy, hs, nbr, agents)
-    out.append((record("decentralised", "ego", 1, sampled), _Case(step, device, f"ego {label}")))
+    out.append((record("decentralised", "ego", 1, sampled), Case(step, device, f"ego {label}")))
     many = torch.as_tensor(rng.integers(0, n, size=bench.batch_agents), device=nbr.device)
     batch = ego_batch_fn(policy, hs, nbr, many)
     distinct = int(torch.unique(many).numel())
     out.append((record("decentralised", "ego_batch", bench.batch_agents, distinct),
-                _Case(batch, device, f"ego_batch {label}")))
-    return out
-
-
-def add_fit(df: pd.DataFrame) -> pd.DataFrame:
-    """Add the theory fit ``median_s = a theory_cost + b`` per (path, method, device).
-
-    Each configuration enters the fit once (rows repeated across sweeps share it).
-    Adds ``fit_a``, ``fit_b``, ``fit_r2``, ``residual`` and ``residual_rel``.
-    """
-    df = df.copy()
-    for col in ("fit_a", "fit_b", "fit_r2", "residual", "residual_rel"):
-        df[col] = np.nan
-    keys = ["n_agents", "hidden", "k", "layers"]
-    for _, group in df.groupby(["path", "method", "device"], sort=False):
-        unique = group.drop_duplicates(keys)
-        if len(unique) < 2:
-            continue
-        fit = fit_linear(unique["theory_cost"], unique["median_s"])
-        pred = fit.a * group["theory_cost"] + fit.b
-        df.loc[group.index, "fit_a"] = fit.a
-        df.loc[group.index, "fit_b"] = fit.b
-        df.loc[group.index, "fit_r2"] = fit.r2
-        df.loc[group.index, "residual"] = group["median_s"] - pred
-        df.loc[group.index, "residual_rel"] = (group["median_s"] - pred) / group["median_s"]
-    for col in ("messages_counted", "bytes_counted"):
-        df[col] = df[col].astype("Int64")
-    return df
-
-
-TIME_COLUMNS = {"median_s": "wall clock, median", "cpu_median_s": "thread CPU time, median",
-                "min_s": "wall clock, fastest block"}
-"""Time columns a summary can be computed on, and their names."""
-
-
-def per_agent_ratio(df: pd.DataFrame, method: str, device: str = "cpu", n_max: int = 10000,
-                    time_col: str = "median_s") -> float:
-    """max/min of the per-agent time over the n sweep with N <= ``n_max`` for one method."""
-    rows = df[(df.sweep == "n") & (df.method == method) & (df.device == device)
-              & (df.n_agents <= n_max)]
-    per_agent = rows[time_col] / rows.agents_timed
-    if len(rows) < 2 or not per_agent.notna().all():
-        return float("nan")
-    return float(per_agent.max() / per_agent.min())
-
-
-def fit_two_terms(df: pd.DataFrame, time_col: str = "median_s") -> dict[str, float]:
-    """Diagnostic fit ``t = a_v K|V|d^2 + a_e K|E|d + b``: one constant per term.
-
-    Section 4.3's single constant assumes a dense multiply-add (``|V| d^2``) costs
-    the same as a gathered/scattered one (``|E| d``); this fit shows how far apart
-    the two are on the machine. Each configuration enters once.
-    """
-    rows = df.drop_duplicates(["n_agents", "hidden", "k", "layers"])
-    y = rows[time_col].to_numpy(np.float64)
-    dense = (rows.layers * rows.agents_timed * rows.hidden**2).to_numpy(np.float64)
-    sparse = (rows.layers * rows.n_edges * rows.hidden).to_numpy(np.float64)
-    design = np.stack([dense, sparse, np.ones_like(y)], axis=1)
-    if len(y) < 3 or not np.isfinite(y).all():
-        return {"a_v": float("nan"), "a_e": float("nan"), "b": float("nan"), "r2": float("nan")}
-    coef, *_ = np.linalg.lstsq(design, y, rcond=None)
-    ss_tot = float(np.sum((y - y.mean()) ** 2))
-    r2 = 1.0 - float(np.sum((y - design @ coef) ** 2)) / ss_tot if ss_tot > 0 else 1.0
-    return {"a_v": float(coef[0]), "a_e": float(coef[1]), "b": float(coef[2]), "r2": r2}
-
-
-AXIS_COLUMN = {"n": "n_agents", "d": "hidden", "k": "k", "K": "layers"}
-"""The grid column each sweep varies."""
-
-
-def axis_exponents(df: pd.DataFrame, time_col: str = "median_s") -> dict[str, dict[str, float]]:
-    """Local scaling exponents per axis: measured vs Section 4.3's theory.
-
-    For each sweep, the slope of log(time) and of log(theory_cost) against
-    log(axis value) over the upper half of the sweep's values (at least two),
-    where fixed per-call costs matter least. Theory: N -> 1, k -> < 1 (the
-    |V| d^2 term does not grow with k), d -> up to 2, K -> 1.
-    """
-    out = {}
-    for sweep, col in AXIS_COLUMN.items():
-        rows = df[df.sweep == sweep].sort_values(col)
-        values = np.sort(rows[col].unique())
-        if len(values) < 2:
-            continue
-        upper = values[min(len(values) // 2, len(values) - 2):]
-        top = rows[rows[col].isin(upper)]
-        x = np.log(top[col].to_numpy(np.float64))
-        out[sweep] = {
-            "measured": fit_linear(x, np.log(top[time_col].to_numpy(np.float64))).a,
-            "theory": fit_linear(x, np.log(top.theory_cost.to_numpy(np.float64))).a,
-            "from": float(upper[0]), "to": float(upper[-1]),
-        }
-    return out
-
-
-def summarise(df: pd.DataFrame, device: str = "cpu", time_col: str = "median_s"
-              ) -> dict[str, Any]:
-    """Compute the headline figures of a cost table (one device, one clock).
-
-    Args:
-        df: A cost table (:data:`COLUMNS`).
-        device: Rows of this device.
-        time_col: ``median_s`` (wall clock, the stored fit), ``cpu_median_s`` or
-            ``min_s`` (see :data:`TIME_COLUMNS`).
-
-    Returns:
-        A dict: ``fit`` (theory fit R^2, a, b per method), ``fit_two_terms``,
-        ``r2_time_vs_n`` (centralised time vs N, linear fit on the n sweep),
-        ``exponent_n`` (slope of log time vs log N for N >= the base N),
-        ``exponents`` (:func:`axis_exponents`),
-        ``sweep_r2`` (per axis: R^2 of the centralised time vs theory_cost within
-        the sweep), ``sweep_max_rel_residual`` (largest |relative residual| of the
-        global fit on the axis), ``per_agent_ratio`` (per decentralised method,
-        N <= 10 000), ``per_agent_s`` (ego and swarm per-agent time by N),
-        ``swarm_marginal`` (swarm call time = per_call + N per_agent), the
-        throughputs (agents/s) and the acceptance flags.
-
-    """
-    d = df[(df.device == device) & df[time_col].notna()]
-    out: dict[str, Any] = {"device": device, "clock": TIME_COLUMNS[time_col], "fit": {},
-                           "per_agent_ratio": {}, "per_agent_s": {}}
-    for method, group in d.groupby("method", sort=False):
-        unique = group.drop_duplicates(["n_agents", "hidden", "k", "layers"])
-        if len(unique) >= 2:
-            fit = fit_linear(unique.theory_cost, unique[time_col])
-            out["fit"][method] = {"r2": fit.r2, "a": fit.a, "b": fit.b}
-    cen = d[d.method == "batched"]
-    out["fit_two_terms"] = fit_two_terms(cen, time_col)
-    nsw = cen[cen.sweep == "n"].sort_values("n_agents")
-    out["r2_time_vs_n"] = (fit_linear(nsw.n_agents, nsw[time_col]).r2 if len(nsw) >= 2
-                           else float("nan"))
-    n0 = int(d[d.sweep == "d"].n_agents.iloc[0]) if (d.sweep == "d").any() else None
-    out["base_n_agents"] = n0
-    big = nsw[nsw.n_agents >= (n0 or 0)]
-    out["exponent_n"] = (fit_linear(np.log(big.n_agents), np.log(big[time_col])).a
-                         if len(big) >= 2 else float("nan"))
-    out["exponents"] = axis_exponents(cen, time_col)
-    pred = {m: f["a"] * d.theory_cost + f["b"] for m, f in out["fit"].items()}
-    out["sweep_r2"], out["sweep_max_rel_residual"] = {}, {}
-    for sweep in SWEEPS:
-        rows = cen[cen.sweep == sweep]
-        if len(rows) >= 2 and rows.theory_cost.nunique() >= 2 and "batched" in pred:
-            out["sweep_r2"][sweep] = fit_linear(rows.theory_cost, rows[time_col]).r2
-            rel = (rows[time_col] - pred["batched"][rows.index]) / rows[time_col]
-            out["sweep_max_rel_residual"][sweep] = float(rel.abs().max())
-    for method in ("ego", "ego_batch", "swarm", "act"):
-        out["per_agent_ratio"][method] = per_agent_ratio(d, method, device, time_col=time_col)
-        rows = d[(d.method == method) & (d.sweep == "n")]
-        out["per_agent_s"][method] = {
-            int(n): float(t / a) for n, t, a in zip(rows.n_agents, rows[time_col],
-                                                   rows.agents_timed, strict=True)
-        }
-    swarm = d[(d.method == "swarm") & (d.sweep == "n")]
-    if len(swarm) >= 2:
-        fit = fit_linear(swarm.n_agents, swarm[time_col])
-        out["swarm_marginal"] = {"per_agent_s": fit.a, "per_call_s": fit.b, "r2": fit.r2}
-    base = cen[cen.n_agents == n0] if n0 is not None else cen.iloc[:0]
-    out["throughput"] = {
-        "centralised_base_agents_per_s": float(n0 / base[time_col].iloc[0]) if len(base) else None,
-        "centralised_max_agents_per_s": float((nsw.n_agents / nsw[time_col]).max())
-        if len(nsw) else None,
-    }
-    for method in ("swarm", "ego", "ego_batch"):
-        rows = d[(d.method == method) & (d.sweep == "n") & (d.n_agents == n0)]
-        if len(rows):
-            per_agent = rows[time_col].iloc[0] / rows.agents_timed.iloc[0]
-            out["throughput"][f"{method}_agents_per_s"] = float(1.0 / per_agent)
-    ratio = out["per_agent_ratio"].get("ego", float("nan"))
-    out["accept"] = {
-        "time_linear_in_n": bool(out["r2_time_vs_n"] >= 0.95),
-        "per_agent_flat": bool(ratio <= 1.2),
-    }
-    return out
-
-
-def format_summary(summary: Mapping[str, Any]) -> str:
-    """Human-readable lines of :func:`summarise` (the CLI prints them)."""
-    s = summary
-    yes = {True: "yes", False: "NO"}
-    lines = [f"cost benchmark ({s['device']}, {s['clock']}):"]
-    for method, fit in s["fit"].items():
-        lines.append(f"  theory fit t = a K(|V|d^2+|E|d) + b [{method}]: R^2 = {fit['r2']:.4f}"
-                     f"  a = {fit['a']:.3e} s  b = {fit['b'] * 1e6:.1f} us")
-    two = s["fit_two_terms"]
-    lines.append(f"  two-constant fit [batched]: R^2 = {two['r2']:.4f}  a_v(|V|d^2) = "
-                 f"{two['a_v']:.3e} s  a_e(|E|d) = {two['a_e']:.3e} s  b = {two['b'] * 1e6:.1f} us")
-    lines.append(f"  centralised time vs N: R^2 = {s['r2_time_vs_n']:.4f} (>= 0.95: "
-                 f"{yes[s['accept']['time_linear_in_n']]}); exponent of N for N >= "
-                 f"{s['base_n_agents']}: {s['exponent_n']:.3f}")
-    for sweep, e in s["exponents"].items():
-        lines.append(f"  axis {sweep}: time ~ x^{e['measured']:.2f} (theory x^{e['theory']:.2f}) "
-                     f"for {e['from']:g} <= {sweep} <= {e['to']:g}")
-    for sweep, r2 in s["sweep_r2"].items():
-        lines.append(f"  axis {sweep}: R^2 of time vs theory within the sweep = {r2:.4f}; max "
-                     f"|rel residual| of the global fit = {s['sweep_max_rel_residual'][sweep]:.2f}")
-    for method, ratio in s["per_agent_ratio"].items():
-        per = ", ".join(f"{n}: {t * 1e6:.2f}" for n, t in s["per_agent_s"][method].items())
-        lines.append(f"  decentralised per-agent max/min, N <= 10000 [{method}]: {ratio:.3f}"
-                     f"  (us by N: {per})")
-    flat = yes[s["accept"]["per_agent_flat"]]
-    lines.append(f"  per-agent time flat (ego, max/min <= 1.2): {flat}")
-    if "swarm_marginal" in s:
-        m = s["swarm_marginal"]
-        lines.append(f"  swarm call = {m['per_call_s'] * 1e6:.1f} us + N x "
-                     f"{m['per_agent_s'] * 1e6:.3f} us (R^2 = {m['r2']:.4f})")
-    for key, value in s["throughput"].items():
-        if value is not None:
-            lines.append(f"  throughput {key.removesuffix('_agents_per_s')}: {value:,.0f} agents/s")
-    return "\n".join(lines)
-
-
-def full_summary(df: pd.DataFrame) -> dict[str, dict[str, Any]]:
-    """:func:`summarise` per device and clock (CPU time only where measured)."""
-    out = {}
-    for device in sorted(set(df.device)):
-        for col in TIME_COLUMNS:
-            if df.loc[df.device == device, col].notna().any():
-                out[f"{device}/{col}"] = summarise(df, device, col)
+                Case(batch, device, f"ego_batch {label}")))
     return out
 
 
 def write_cost_table(df: pd.DataFrame, path: str | Path, config: Mapping[str, Any] | None,
                      summary: Mapping[str, Any] | None = None) -> Path:
     """Write the cost table with provenance (and the summary) in its metadata."""
-    from swarmscale.io import provenance, write_parquet
+    from swarmscale.tables import provenance, write_parquet
 
     extra = {"columns": COLUMNS}
     if summary is not None:
@@ -1022,60 +607,38 @@ def write_cost_table(df: pd.DataFrame, path: str | Path, config: Mapping[str, An
     return write_parquet(df, path, provenance(config, **extra))
 
 
-def aggregate_bench(inputs: Iterable[str | Path], output: str | Path) -> Path:
-    """Concatenate cost tables into ``results/tables/bench.parquet`` (columns normalised).
+SMOKE_CONFIG = Path("config/smoke.yaml")
+"""The config whose ``bench:`` section ``--quick`` uses: a tiny grid that runs in seconds."""
 
-    Rows are sorted by (path, method, device, sweep, n_agents, hidden, k, layers);
-    the provenance of the first input is kept.
+
+def quick_overrides() -> dict[str, Any]:
+    """The ``bench:`` section of :data:`SMOKE_CONFIG` (the repository's, else the cwd's)."""
+    from swarmscale.config import load_config
+
+    path = Path(__file__).resolve().parents[3] / SMOKE_CONFIG
+    return dict(load_config([path if path.is_file() else SMOKE_CONFIG]).get("bench") or {})
+
+
+def command(args: argparse.Namespace) -> int:
+    """``swarmscale bench cost``: run the grid, write the table and print the summary.
+
+    Args:
+        args: The parsed flags of :func:`swarmscale.cli.build_parser`'s ``bench cost``
+            (``configfile``, ``out``, ``quick``, ``threads``, ``device``).
+
+    Raises:
+        ConfigError: A bad config or ``bench:`` section, before anything is timed.
     """
-    from swarmscale.io import read_metadata, write_parquet
-
-    inputs = [Path(p) for p in inputs]
-    frames = [pd.read_parquet(p) for p in inputs]
-    df = pd.concat(frames, ignore_index=True) if frames else pd.DataFrame(columns=list(COLUMNS))
-    missing = sorted(set(COLUMNS) - set(df.columns))
-    if missing:
-        raise ValueError(f"aggregate_bench: inputs lack column(s) {missing}")
-    df = df[list(COLUMNS)].sort_values(
-        ["path", "method", "device", "sweep", "n_agents", "hidden", "k", "layers"],
-        kind="stable", ignore_index=True,
-    )
-    meta = read_metadata(inputs[0]) if inputs else {}
-    meta["swarmscale.inputs"] = ",".join(str(p) for p in inputs)
-    return write_parquet(df, output, meta)
-
-
-def main(argv: Sequence[str] | None = None) -> int:
-    """CLI: ``swarmscale bench cost [--configfile ...] [--out ...] [--quick]``.
-
-    Runs the cost grid, writes the table and prints the summary.
-    """
-    parser = argparse.ArgumentParser(prog="swarmscale bench", description=__doc__.split("\n")[0])
-    parser.add_argument("what", nargs="?", choices=["cost"], default="cost",
-                        help="benchmark to run (cost: Fig. 1 forward cost)")
-    parser.add_argument("--configfile", nargs="+", default=["config/config.yaml"],
-                        help="config files, merged in order (default: config/config.yaml)")
-    parser.add_argument("--out", default="results/bench/cost.parquet", help="output Parquet")
-    parser.add_argument("--quick", action="store_true", help="tiny grid, seconds")
-    parser.add_argument("--threads", type=int, default=1, help="torch threads (default 1)")
-    parser.add_argument("--device", action="append", choices=["cpu", "cuda"],
-                        help="override bench.devices (repeatable)")
-    args = parser.parse_args(list(argv) if argv is not None else None)
-    logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s %(message)s")
-
     from swarmscale.config import load_config, validate_config
 
-    try:
-        cfg = load_config(args.configfile)
-        study = validate_config(cfg)
-        raw = dict(study.raw.get("bench") or {})
-        if args.quick:
-            raw.update(QUICK)
-        if args.device:
-            raw["devices"] = args.device
-        bench = BenchConfig.from_dict(raw)
-    except ConfigError as err:
-        parser.error(str(err))
+    cfg = load_config(args.configfile)
+    study = validate_config(cfg)
+    raw = dict(study.raw.get("bench") or {})
+    if args.quick:
+        raw.update(quick_overrides())
+    if args.device:
+        raw["devices"] = args.device
+    bench = BenchConfig.from_dict(raw)
     df = run_cost_bench(bench, study.model, threads=args.threads)
     summaries = full_summary(df)
     write_cost_table(df, args.out, cfg, summaries)
@@ -1083,7 +646,3 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(format_summary(summary))
     print(f"wrote {args.out} ({len(df)} rows)")
     return 0
-
-
-if __name__ == "__main__":  # pragma: no cover
-    raise SystemExit(main())

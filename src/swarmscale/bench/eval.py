@@ -1,11 +1,12 @@
 """How long do all evaluations of a study take? A measured projection.
 
-``python -m swarmscale.bench.eval [--config config/config.yaml ...] [--sizes 10 20 30]``
+``swarmscale bench eval [--config config/config.yaml ...] [--sizes 10 20 30]``
 
-Runs real evaluation jobs (:func:`swarmscale.evaluation.evaluate.evaluate`, outputs in a
-temporary directory) for a sample of swarm sizes, for every task and every
-kind of policy (a randomly initialised graph Q-network saved as a checkpoint
-for each learned variant, and every baseline), one thread each. Job time is
+Runs real evaluation jobs (:func:`swarmscale.evaluation.evaluate.evaluate_group`
+for one (seed, N), outputs in a temporary directory) for a sample of swarm
+sizes, for every task and every kind of policy (a randomly initialised graph
+Q-network saved as a checkpoint for each learned variant, and every
+baseline), one thread each. Job time is
 split into its parts (env construction + rollout, metrics, Parquet, MCAP)
 and fitted as ``a + b N + c N^2`` per (task, policy kind), then summed over
 every job of ``StudyConfig.eval_jobs()``.
@@ -19,8 +20,8 @@ one-thread torch processes give 1.5x the serial throughput):
 
 * one job per (task, variant, seed, N), the DAG as it is: compute + fixed cost per job;
 * one job per (task, variant, seed) looping over all N in one process
-  (:func:`swarmscale.evaluation.evaluate.evaluate_sizes`): the fixed cost is paid 17x
-  less often;
+  (:func:`swarmscale.evaluation.evaluate.evaluate_group` with one seed): the fixed
+  cost is paid once per policy instead of once per size;
 * one job per (task, variant) playing all seeds of a size in one VMAS batch
   (:func:`swarmscale.evaluation.evaluate.evaluate_group`), timed directly (the ablation
   variants' smaller seed sets are scaled linearly, which overstates them:
@@ -61,8 +62,10 @@ def fixed_overhead(repeats: int = 2) -> dict[str, float]:
     """
     cmds = {
         "python": "pass",
-        "imports": "import swarmscale.evaluation.evaluate, swarmscale.policy.checkpoint, swarmscale.policy.execute",
-        "snakemake": "import snakemake.script, snakemake.io; import swarmscale.evaluation.evaluate, "
+        "imports": "import swarmscale.evaluation.evaluate, swarmscale.policy.checkpoint, "
+                   "swarmscale.policy.execute",
+        "snakemake": "import snakemake.script, snakemake.io; "
+                     "import swarmscale.evaluation.evaluate, "
                      "swarmscale.policy.checkpoint, swarmscale.policy.execute",
     }
     out = {}
@@ -103,8 +106,9 @@ def time_job(study: StudyConfig, task: str, variant: str, n: int, policy: Path |
     try:
         t0, c0 = time.perf_counter(), time.process_time()
         out = root / f"{task}-{variant}-{n}"
-        ev.evaluate(study, task, variant, study.seeds[0], n, policy, out / "episodes.parquet",
-                    out / "positions.parquet", out / "trajectories.mcap", threads=1)
+        seed = study.seeds[0]
+        ev.evaluate_group(study, task, variant, {(seed, n): ev.job_paths(out)}, {seed: policy},
+                          threads=1)
         parts["total"] = time.perf_counter() - t0
         parts["cpu"] = time.process_time() - c0
     finally:
@@ -131,8 +135,8 @@ def time_group(study: StudyConfig, task: str, variant: str, n: int,
 
 def batch_factor(study: StudyConfig, n: int) -> dict[str, float]:
     """Rollout CPU seconds of one batch of ``episodes`` vs one of ``len(seeds) * episodes``."""
-    from swarmscale.policy.baselines import GreedyPolicy
     from swarmscale.evaluation.evaluate import rollout
+    from swarmscale.policy.baselines import GreedyPolicy
 
     task = study.task_configs[study.tasks[-1]]
     e, s = study.evaluate.episodes, len(study.seeds)
@@ -190,20 +194,13 @@ def _fit(ns: Sequence[int], ts: Sequence[float]):
     return lambda n: float(np.polyval(coef, n))
 
 
-def main(argv: Sequence[str] | None = None) -> int:
-    """Measure sample jobs, project every evaluation of the study, print a summary."""
-    parser = argparse.ArgumentParser(prog="python -m swarmscale.bench.eval", description=__doc__,
-                                     formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--config", nargs="+", default=["config/config.yaml"])
-    parser.add_argument("--sizes", nargs="+", type=int, default=None,
-                        help="sample swarm sizes (default: min, middle, max of evaluate.n_agents)")
-    parser.add_argument("--cores", type=int, default=2)
-    parser.add_argument("--no-group", action="store_true",
-                        help="skip timing the all-seeds-in-one-batch layout (evaluate_group)")
-    parser.add_argument("--efficiency", type=float, default=0.75,
-                        help="parallel efficiency of --cores one-thread jobs (DESIGN.md: 1.5/2)")
-    args = parser.parse_args(argv)
-    logging.basicConfig(level=logging.WARNING)
+def command(args: argparse.Namespace) -> int:
+    """``swarmscale bench eval``: measure sample jobs, project every evaluation, print a summary.
+
+    Args:
+        args: The parsed flags of :func:`swarmscale.cli.build_parser`'s ``bench eval``
+            (``config``, ``sizes``, ``cores``, ``no_group``, ``efficiency``).
+    """
     study = validate_config(load_config(args.config))
     sizes_all = sorted(set(study.evaluate.n_agents))
     sizes = args.sizes or sorted({sizes_all[0], sizes_all[len(sizes_all) // 2], sizes_all[-1]})
@@ -276,7 +273,3 @@ def main(argv: Sequence[str] | None = None) -> int:
         project(label, jobs, fits, overhead["snakemake_cpu"], ev.episodes, steps,
                 args.cores * args.efficiency, args.cores, args.efficiency, len(study.seeds))
     return 0
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())

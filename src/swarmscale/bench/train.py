@@ -25,7 +25,7 @@ peak RSS. The same ratios per CPU second of the training loop are printed
 beside them, and the load average before and after: on a shared machine
 absolute seconds mean little, interleaved ratios more. The peak RSS is that
 of the process holding all three, an upper bound of the S-seed job's.
-``swarmscale bench train`` (the CLI) calls :func:`main`.
+``swarmscale bench train`` (:mod:`swarmscale.cli`) calls :func:`command`.
 """
 
 from __future__ import annotations
@@ -47,7 +47,7 @@ import torch
 
 from swarmscale.config import RunConfig, load_config, validate_config
 
-__all__ = ["main", "reference_episodes", "reference_train", "run", "run_child"]
+__all__ = ["command", "reference_episodes", "reference_train", "run", "run_child"]
 
 
 def _paper_run(task: str, episodes: int | None, configs: list[str] | None) -> RunConfig:
@@ -59,7 +59,7 @@ def _paper_run(task: str, episodes: int | None, configs: list[str] | None) -> Ru
     import dataclasses
     from pathlib import Path
 
-    base = Path(__file__).resolve().parents[2] / "config/config.yaml"
+    base = Path(__file__).resolve().parents[3] / "config/config.yaml"
     if not base.is_file():
         base = Path("config/config.yaml")
     study = validate_config(load_config([base, *(configs or [])]))
@@ -107,8 +107,8 @@ def reference_episodes(run: RunConfig, counts: dict[str, Any]) -> Iterator[int]:
     """
     from torch_geometric.data import Batch, Data
 
-    from swarmscale.sim.env import SwarmEnv
     from swarmscale.policy.model import GraphQNetwork
+    from swarmscale.sim.env import SwarmEnv
 
     cfg, mcfg = run.train, run.model
     torch.manual_seed(run.seed)
@@ -241,7 +241,7 @@ def run(
         the one-seed job), (c) ``stacked_peak_rss_mb``, and ``seconds_per_1000_episodes``.
     """
     load_before = os.getloadavg()
-    cmd = [sys.executable, "-m", "swarmscale.bench.train", "--child", "--episodes",
+    cmd = [sys.executable, "-m", "swarmscale.cli", "bench", "train", "--child", "--episodes",
            str(episodes), "--reference-episodes", str(reference_episodes or episodes),
            "--task", task, "--seeds", str(seeds)]
     for path in config or []:
@@ -270,31 +270,14 @@ def run(
     return results
 
 
-def main(argv: list[str] | None = None) -> int:
-    """Command line: print the throughput table (or, with --child, one JSON line)."""
-    parser = argparse.ArgumentParser(prog="swarmscale bench train", description=__doc__,
-                                     formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--episodes", type=int, default=None,
-                        help="episodes per seed of the swarmscale runs (default: the config's "
-                             "train.episodes, i.e. one full paper run: 1000)")
-    parser.add_argument("--reference-episodes", type=int, default=30,
-                        help="episodes of the reference loop (default 30: its cost per "
-                             "episode is constant, ~0.8 s here)")
-    parser.add_argument("--seeds", type=int, default=8,
-                        help="seeds of the stacked job (default 8, the paper's)")
-    parser.add_argument("--task", default="go_to_position")
-    parser.add_argument("--configfile", dest="config", action="append", default=None,
-                        metavar="YAML",
-                        help="config merged on top of config/config.yaml (repeatable, as "
-                             "snakemake --configfile)")
-    parser.add_argument("--json", action="store_true", help="print the result as JSON")
-    parser.add_argument("--child", action="store_true", help=argparse.SUPPRESS)
-    args = parser.parse_args(argv)
-    for flag, value in (("--episodes", args.episodes),
-                        ("--reference-episodes", args.reference_episodes),
-                        ("--seeds", args.seeds)):
-        if value is not None and value < 1:
-            parser.error(f"{flag}: must be >= 1, got {value}")
+def command(args: argparse.Namespace) -> int:
+    """``swarmscale bench train``: print the throughput table (or, with --child, one JSON line).
+
+    Args:
+        args: The parsed flags of :func:`swarmscale.cli.build_parser`'s ``bench train``
+            (``episodes``, ``reference_episodes``, ``seeds``, ``task``, ``config``,
+            ``json``, ``child``), already checked to be >= 1.
+    """
     if args.episodes is None:
         args.episodes = _paper_run(args.task, None, args.config).train.episodes
     if args.child:
@@ -327,7 +310,3 @@ def main(argv: list[str] | None = None) -> int:
     print(f"(c) peak RSS of the {args.seeds}-seed job (upper bound): "
           f"{res['stacked_peak_rss_mb']:.0f} MB")
     return 0
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())

@@ -5,9 +5,9 @@ A job loads a trained policy (or builds a baseline), runs
 fully decentralised execution (Algorithm 2, :class:`DecentralisedPolicy`),
 and writes three files:
 
-* ``episodes.parquet``: one row per episode, :data:`~swarmscale.columns.EVAL_SCHEMA`;
+* ``episodes.parquet``: one row per episode, :data:`~swarmscale.tables.EVAL_SCHEMA`;
 * ``positions.parquet``: every step (start state included) of the first
-  ``evaluate.record_episodes`` episodes, :data:`~swarmscale.columns.POSITIONS_SCHEMA`;
+  ``evaluate.record_episodes`` episodes, :data:`~swarmscale.tables.POSITIONS_SCHEMA`;
 * ``trajectories.mcap``: every episode, for Foxglove (:mod:`swarmscale.evaluation.trajectories`).
 
 Episode seeds: episode ``e`` starts from the seed ``evaluate.seed + e``
@@ -21,11 +21,11 @@ states (the comparison over N is paired). The centre is stored in every row
 (``start_x``, ``start_y``). Start states do not depend on the task name
 either, only on the task's spawn distribution.
 
-:func:`evaluate_sizes` (several sizes of one policy) and
-:func:`evaluate_group` (several seeds and sizes of one variant, all seeds of a
-size in one VMAS batch) write the same files in one process: the per-job
-imports and checkpoint loads are paid once, and VMAS, whose step cost is
-nearly flat in the batch size, runs fewer, larger batches.
+:func:`evaluate_group` is the one entry point: it evaluates several seeds
+and sizes of one variant in one process (one (seed, N) is the special case
+``swarmscale evaluate`` runs, with :func:`job_paths`). The per-job imports and
+checkpoint loads are paid once, and VMAS, whose step cost is nearly flat in
+the batch size, plays all seeds of a size in one batch.
 
 Inputs are validated before any compute (swarm size, task, variant,
 checkpoint file, task and variant of the checkpoint), and the three outputs
@@ -35,9 +35,9 @@ complete: an error leaves existing outputs untouched and creates none.
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import logging
-import os
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -47,14 +47,20 @@ import pandas as pd
 import torch
 from torch import Tensor
 
-from swarmscale.policy.baselines import Policy, make_baseline
-from swarmscale.columns import EVAL_SCHEMA, POSITIONS_SCHEMA, write_table
 from swarmscale.config import BASELINES, ConfigError, EvalConfig, RunConfig, StudyConfig, TaskConfig
-from swarmscale.sim.env import ForceSwarmEnv, SwarmEnv
-from swarmscale.io import provenance, sha256_file
 from swarmscale.evaluation.metrics import episode_metrics
-from swarmscale.sim.tasks import start_centre
 from swarmscale.evaluation.trajectories import write_trajectories
+from swarmscale.policy.baselines import Policy, make_baseline
+from swarmscale.sim.env import ForceSwarmEnv, SwarmEnv
+from swarmscale.sim.tasks import start_centre
+from swarmscale.tables import (
+    EVAL_SCHEMA,
+    POSITIONS_SCHEMA,
+    atomic_path,
+    provenance,
+    sha256_file,
+    write_table,
+)
 
 log = logging.getLogger(__name__)
 
@@ -113,10 +119,10 @@ def rollout_blocks(
     Every policy plays the same ``seeds``; policy ``j`` acts on (and only
     sees) environments ``j * E .. (j + 1) * E - 1``. VMAS's cost per step is
     mostly per-agent Python overhead, nearly flat in the batch size, so this
-    is several times cheaper than one batch per policy, with the same values
-    (environments do not interact). The world is stepped by
+    is cheaper than one batch per policy, with the same values (environments
+    do not interact). The world is stepped by
     :class:`~swarmscale.sim.env.ForceSwarmEnv`, bit-identical to
-    :class:`SwarmEnv` at about half the cost of a step.
+    :class:`SwarmEnv` and cheaper per step.
 
     Args:
         policies: ``(policy, k)`` per block.
@@ -241,10 +247,6 @@ def positions_frame(run: RunConfig, n_agents: int, positions: Tensor, record: in
     })
 
 
-def _staging(path: Path) -> Path:
-    return path.with_name(f".{path.name}.staging{os.getpid()}")
-
-
 def _check_sizes(sizes: list[int]) -> None:
     bad = [n for n in sizes if n < 2]
     if bad:
@@ -264,8 +266,8 @@ def _write_outputs(
         run.to_dict(), evaluate=dataclasses.asdict(ev), n_agents=n_agents,
         episode_seeds=seeds, **extra,
     )
-    staged = [_staging(p) for p in outs]
-    try:
+    with contextlib.ExitStack() as stack:  # renamed together, only when all three are written
+        staged = [stack.enter_context(atomic_path(p)) for p in outs]
         write_table(episodes, staged[0], EVAL_SCHEMA, meta)
         write_table(pos_df, staged[1], POSITIONS_SCHEMA, meta)
         write_trajectories(
@@ -280,11 +282,6 @@ def _write_outputs(
                 **{k: v for k, v in extra.items() if v is not None},
             },
         )
-        for src, dst in zip(staged, outs, strict=True):
-            os.replace(src, dst)
-    finally:
-        for src in staged:
-            src.unlink(missing_ok=True)
 
 
 def evaluate_group(
@@ -297,9 +294,9 @@ def evaluate_group(
 ) -> dict[tuple[int, int], pd.DataFrame]:
     """Evaluate the policies of several seeds of one variant at several sizes, in one process.
 
-    Writes exactly the files that :func:`evaluate` writes for each (seed, N),
-    but pays the imports and checkpoint loads once and plays all seeds of a
-    size in one VMAS batch (:func:`rollout_blocks`).
+    Writes the three files of every (seed, N); pays the imports and checkpoint
+    loads once and plays all seeds of a size in one VMAS batch
+    (:func:`rollout_blocks`), with the same values as one batch per seed.
 
     Args:
         study: The validated study config.
@@ -363,94 +360,11 @@ def evaluate_group(
     return results
 
 
-def evaluate_sizes(
-    study: StudyConfig,
-    task: str,
-    variant: str,
-    seed: int,
-    outputs: Mapping[int, Sequence[str | Path]],
-    policy_path: str | Path | None,
-    threads: int | None = 1,
-) -> dict[int, pd.DataFrame]:
-    """Evaluate one policy at several swarm sizes in one process (:func:`evaluate_group`).
-
-    Args:
-        study: The validated study config.
-        task: Task name.
-        variant: Variant name (learned) or a baseline name.
-        seed: Training seed.
-        outputs: Swarm size N -> (episodes.parquet, positions.parquet, trajectories.mcap).
-        policy_path: The checkpoint of a learned variant; None or empty for baselines.
-        threads: Torch intra-op threads (None: leave as is).
+def job_paths(out_dir: str | Path) -> tuple[Path, Path, Path]:
+    """The DAG's three output names of one (seed, N) job in ``out_dir`` (``swarmscale evaluate``).
 
     Returns:
-        Swarm size -> its episodes table (as written).
-    """
-    out = evaluate_group(
-        study, task, variant, {(int(seed), int(n)): p for n, p in outputs.items()},
-        {int(seed): policy_path}, threads,
-    )
-    return {n: df for (_, n), df in out.items()}
-
-
-def evaluate(
-    study: StudyConfig,
-    task: str,
-    variant: str,
-    seed: int,
-    n_agents: int,
-    policy_path: str | Path | None,
-    episodes_path: str | Path,
-    positions_path: str | Path,
-    mcap_path: str | Path,
-    threads: int | None = 1,
-) -> pd.DataFrame:
-    """Evaluate one policy at one swarm size and write its three outputs.
-
-    Args:
-        study: The validated study config (task geometry, evaluation protocol).
-        task: Task name.
-        variant: Variant name (learned) or a baseline name.
-        seed: Training seed (baselines: the seed of the random baseline's generator).
-        n_agents: Evaluation swarm size N (>= 2).
-        policy_path: The ``policy.pt`` of a learned variant; None or empty for baselines.
-        episodes_path: Destination ``episodes.parquet``.
-        positions_path: Destination ``positions.parquet``.
-        mcap_path: Destination ``trajectories.mcap``.
-        threads: Torch intra-op threads (None: leave as is).
-
-    Returns:
-        The episodes table (as written).
-
-    Raises:
-        ValueError: N < 2 or other bad arguments (nothing written).
-        ConfigError: Unknown task or variant (nothing written).
-        CheckpointError: Missing or mismatched checkpoint, naming the file (nothing written).
-    """
-    n = int(n_agents)
-    out = evaluate_sizes(
-        study, task, variant, seed, {n: (episodes_path, positions_path, mcap_path)},
-        policy_path, threads,
-    )
-    return out[n]
-
-
-def evaluate_job(
-    study: StudyConfig,
-    task: str,
-    variant: str,
-    seed: int,
-    n_agents: int,
-    policy_path: str | Path | None,
-    out_dir: str | Path,
-    threads: int | None = 1,
-) -> pd.DataFrame:
-    """:func:`evaluate` with the DAG's file names in ``out_dir`` (``swarmscale evaluate``).
-
-    Writes ``out_dir/episodes.parquet``, ``positions.parquet`` and ``trajectories.mcap``.
+        (``episodes.parquet``, ``positions.parquet``, ``trajectories.mcap``) under ``out_dir``.
     """
     out = Path(out_dir)
-    return evaluate(
-        study, task, variant, seed, n_agents, policy_path, out / "episodes.parquet",
-        out / "positions.parquet", out / "trajectories.mcap", threads,
-    )
+    return out / "episodes.parquet", out / "positions.parquet", out / "trajectories.mcap"
