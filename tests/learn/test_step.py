@@ -13,14 +13,14 @@ import pytest
 import torch
 from torch_geometric.nn import GATConv
 
-from swarmscale.config import AGGREGATORS, ModelConfig, load_config, validate_config
-from swarmscale.policy.dense import NoDenseFormError, dense_q
-from swarmscale.policy.graph import knn_neighbours
+from swarmscale.config import AGGREGATORS, ModelConfig, validate_config
 from swarmscale.learn.inductor import ShapeCompiled
-from swarmscale.policy.model import GraphQNetwork
 from swarmscale.learn.optim import flatten_parameters
 from swarmscale.learn.step import SeedLearner, init_parameters, td_loss
 from swarmscale.learn.train import Trainer
+from swarmscale.policy.dense import NoDenseFormError, dense_q
+from swarmscale.policy.graph import knn_neighbours
+from swarmscale.policy.model import GraphQNetwork
 
 FULL = os.environ.get("SWARMSCALE_FULL_TEST") == "1"
 COMPILED = AGGREGATORS if FULL else ("gat", "gcn", "max")
@@ -180,9 +180,9 @@ def test_compiled_step_stays_close_to_eager_and_is_deterministic(aggregator, lay
     assert torch.equal(l_c, l_c2) and torch.equal(p_c, p_c2) and torch.equal(q_c, q_c2)
 
 
-def test_paper_config_and_every_aggregator_take_the_compiled_path():
+def test_paper_config_and_every_aggregator_take_the_compiled_path(paper_config):
     """No silent fallback: the paper's run and every aggregator get the compiled dense step."""
-    study = validate_config(load_config(["config/config.yaml"]))
+    study = validate_config(paper_config())
     paper = study.run("go_to_position", "dgql", 0)
     assert paper.train.compile and paper.train.backend == "dense"
     runs = [paper] + [study.run("go_to_position", v, 0)

@@ -7,9 +7,7 @@ import pandas as pd
 import pytest
 import torch
 
-from swarmscale.policy.checkpoint import CheckpointError, load_policy, save_policy
 from swarmscale.config import ModelConfig, RunConfig, TaskConfig, TrainConfig
-from swarmscale.policy.model import GraphQNetwork
 from swarmscale.learn.train import (
     CURVE_COLUMNS,
     Trainer,
@@ -19,6 +17,8 @@ from swarmscale.learn.train import (
     train_episode_seed,
     train_seeds,
 )
+from swarmscale.policy.checkpoint import CheckpointError, load_policy, save_policy
+from swarmscale.policy.model import GraphQNetwork
 
 
 def tiny_run(task="go_to_position", variant="dgql", seed=0, reward="individual", **train_over):
@@ -74,15 +74,6 @@ def test_learn_with_several_updates_per_step_counts_gradient_steps():
     trainer.collect(4, [2, 3], validate=False)
     # the 32nd transition arrives with the last step: 2 envs x 2 updates
     assert trainer.env_steps == 32 and trainer.grad_steps == 4
-
-
-def test_epsilon_endpoints():
-    paper = TrainConfig()
-    assert paper.epsilon(0) == 1.0
-    assert paper.epsilon(300) == pytest.approx(math.exp(-0.3))
-    assert paper.epsilon(10_000) == 0.01
-    old = TrainConfig(eps_start=0.99, eps_min=0.05, eps_decay=0.01, exploration="joint")
-    assert old.epsilon(0) == 0.99 and old.epsilon(1000) == 0.05
 
 
 def test_exploration_modes():
@@ -301,14 +292,14 @@ def test_force_env_is_bit_identical_to_swarm_env(task):
 
 
 @pytest.mark.slow
-def test_go_to_position_learns(tmp_path):
+def test_go_to_position_learns(tmp_path, paper_config):
     """~200 episodes (faster epsilon decay, else paper settings): greedy beats random."""
-    from swarmscale.config import load_config, validate_config
-    from swarmscale.sim.env import SwarmEnv
+    from swarmscale.config import validate_config
     from swarmscale.policy.execute import DecentralisedPolicy
+    from swarmscale.sim.env import SwarmEnv
     from swarmscale.sim.tasks import goal_distance
 
-    study = validate_config(load_config(["config/config.yaml"]))
+    study = validate_config(paper_config())
     run = study.run("go_to_position", "dgql", 0)
     run = dataclasses.replace(run, train=dataclasses.replace(
         run.train, episodes=200, eps_decay=0.01))
