@@ -1,9 +1,11 @@
 """Tensor replay buffer: storage, FIFO eviction, growth, per-size rings, sampling."""
 
+import dataclasses
+
 import pytest
 import torch
 
-from swarmscale.learn.replay import ReplayBuffer
+from swarmscale.learn.replay import ReplayBatch, ReplayBuffer
 
 
 def _tr(b, n, start, kk=2, seeds=1):
@@ -22,12 +24,23 @@ def _tr(b, n, start, kk=2, seeds=1):
     return obs, actions, rewards, next_obs, nbr, nbr.flip(-1)
 
 
+def _sample(buf, batch_size, generator):
+    """One batch of a one-seed buffer: ``sample_many`` with count 1, leading dims dropped."""
+    (block,) = buf.sample_many(1, batch_size, [generator])
+    return ReplayBatch(*(getattr(block, f.name)[0, 0] for f in dataclasses.fields(block)))
+
+
+def _nbytes(buf):
+    """Bytes allocated by the buffer's storage tensors."""
+    return sum(t.numel() * t.element_size() for r in buf.rings.values() for t in r.data.values())
+
+
 def test_add_and_sample_values():
     buf = ReplayBuffer(100)
     buf.add(*_tr(3, 4, 0))
     buf.add(*_tr(3, 4, 3))
     assert len(buf) == 6 and buf.sizes() == {4: 6}
-    batch = buf.sample(64, torch.Generator().manual_seed(0))
+    batch = _sample(buf, 64, torch.Generator().manual_seed(0))
     assert batch.obs.shape == (64, 4, 6) and batch.actions.dtype == torch.int64
     assert batch.nbr.shape == (64, 4, 2) and batch.nbr.dtype == torch.int64
     ids = batch.obs[:, 0, 0]
@@ -43,8 +56,8 @@ def test_add_and_sample_values():
 def test_sampling_is_reproducible_and_uniform():
     buf = ReplayBuffer(100)
     buf.add(*_tr(10, 3, 0))
-    a = buf.sample(32, torch.Generator().manual_seed(5))
-    b = buf.sample(32, torch.Generator().manual_seed(5))
+    a = _sample(buf, 32, torch.Generator().manual_seed(5))
+    b = _sample(buf, 32, torch.Generator().manual_seed(5))
     assert torch.equal(a.obs, b.obs)
     big = buf.sample_many(100, 100, [torch.Generator().manual_seed(1)])[0]
     counts = torch.bincount(big.obs[..., 0, 0].reshape(-1).long(), minlength=10)
@@ -63,7 +76,7 @@ def test_fifo_eviction_at_capacity():
 def test_growth_allocates_only_what_is_filled():
     buf = ReplayBuffer(1_000_000, reserve=3000, initial=16)
     buf.add(*_tr(10, 10, 0, kk=5))
-    small = buf.nbytes()
+    small = _nbytes(buf)
     assert small < 16 * 10 * (6 * 4 * 2 + 4 + 1 + 5 * 2 * 2) + 16 * 8 + 1
     for s in range(10, 3000, 10):
         buf.add(*_tr(10, 10, s, kk=5))
@@ -93,7 +106,7 @@ def test_per_size_rings_and_global_fifo():
 def test_bad_use_raises():
     buf = ReplayBuffer(4)
     with pytest.raises(ValueError, match="empty"):
-        buf.sample(2, torch.Generator())
+        _sample(buf, 2, torch.Generator())
     with pytest.raises(ValueError, match="capacity"):
         buf.add(*_tr(5, 3, 0))
     with pytest.raises(ValueError, match="capacity"):

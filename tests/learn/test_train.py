@@ -9,7 +9,6 @@ import torch
 
 from swarmscale.config import ModelConfig, RunConfig, TaskConfig, TrainConfig
 from swarmscale.learn.train import (
-    CURVE_COLUMNS,
     Trainer,
     td_loss,
     td_target,
@@ -19,6 +18,7 @@ from swarmscale.learn.train import (
 )
 from swarmscale.policy.checkpoint import CheckpointError, load_policy, save_policy
 from swarmscale.policy.model import GraphQNetwork
+from swarmscale.tables import TRAIN_SCHEMA
 
 
 def tiny_run(task="go_to_position", variant="dgql", seed=0, reward="individual", **train_over):
@@ -107,7 +107,7 @@ def test_same_seed_same_curve_and_checkpoint(tmp_path):
     _train(tmp_path, "b", run)
     a = pd.read_parquet(tmp_path / "a" / "curve.parquet")
     b = pd.read_parquet(tmp_path / "b" / "curve.parquet")
-    assert list(a.columns) == list(CURVE_COLUMNS) and len(a) == 5
+    assert list(a.columns) == TRAIN_SCHEMA.names and len(a) == 5
     cols = [c for c in a.columns if c != "wall_seconds"]
     pd.testing.assert_frame_equal(a[cols], b[cols])
     assert a["env_steps"].tolist() == [8, 16, 24, 32, 40]

@@ -1,7 +1,7 @@
 import pytest
 import torch
 
-from swarmscale.policy.graph import batch_vector, knn_edge_index, knn_neighbours
+from swarmscale.policy.graph import knn_edge_index, knn_neighbours
 
 
 def test_tiny_line_graph_exact():
@@ -28,7 +28,7 @@ def test_in_degree_and_no_cross_edges(n, k):
     assert ei.shape == (2, b * n * kk)
     indeg = torch.bincount(ei[1], minlength=b * n)
     assert torch.all(indeg == kk)
-    batch = batch_vector(b, n)
+    batch = torch.arange(b).repeat_interleave(n)  # node b * N + i belongs to graph b
     assert torch.equal(batch[ei[0]], batch[ei[1]]), "edge crosses environments"
     assert not torch.any(ei[0] == ei[1]), "self-loop in the k-NN graph"
 

@@ -247,17 +247,3 @@ class ReplayBuffer:
                 parts.append(t.view(c, self.seeds, batch_size, *t.shape[1:]))
             out.append(ReplayBatch(*parts))
         return out
-
-    def sample(self, batch_size: int, generator: torch.Generator) -> ReplayBatch:
-        """Draw one batch of a one-seed buffer (:meth:`sample_many` with count 1).
-
-        Shapes:
-            output: a :class:`ReplayBatch` with leading dimension ``batch_size``
-        """
-        (block,) = self.sample_many(1, batch_size, [generator])
-        return ReplayBatch(*(getattr(block, f)[0, 0] for f in _BATCH_FIELDS))
-
-    def nbytes(self) -> int:
-        """Bytes allocated by the storage tensors."""
-        return sum(t.numel() * t.element_size() for r in self.rings.values()
-                   for t in r.data.values())

@@ -69,7 +69,6 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import numpy as np
 import pandas as pd
 import torch
 from torch import Tensor
@@ -82,21 +81,14 @@ from swarmscale.policy.graph import training_neighbours
 from swarmscale.policy.model import GraphQNetwork
 from swarmscale.sim.env import ForceSwarmEnv, SwarmEnv
 from swarmscale.sim.tasks import goal_distance
-from swarmscale.tables import provenance, write_parquet
+from swarmscale.tables import TRAIN_SCHEMA, provenance, write_table
 
 log = logging.getLogger(__name__)
 
 __all__ = [
-    "CURVE_COLUMNS", "ForceSwarmEnv", "SeedStreams", "TrainResult", "Trainer", "curve_frame",
+    "ForceSwarmEnv", "SeedStreams", "TrainResult", "Trainer",
     "td_loss", "td_target", "train", "train_episode_seed", "train_seeds",
 ]
-
-CURVE_COLUMNS = (
-    "task", "variant", "seed", "k", "layers", "aggregator", "n_train", "episode",
-    "collective_return", "td_loss", "epsilon", "env_steps", "grad_steps", "wall_seconds",
-    "val_return",
-)
-"""Columns of ``curve.parquet`` (defined in :data:`swarmscale.tables.TRAIN_SCHEMA`)."""
 
 
 def train_episode_seed(seed: int, episode: int) -> int:
@@ -520,18 +512,6 @@ def _identity(run: RunConfig) -> dict[str, Any]:
     }
 
 
-def curve_frame(rows: list[dict[str, Any]]) -> pd.DataFrame:
-    """The ``curve.parquet`` rows with the schema's column order and dtypes."""
-    df = pd.DataFrame(rows, columns=list(CURVE_COLUMNS))
-    for col in ("seed", "k", "layers", "n_train", "episode", "env_steps", "grad_steps"):
-        df[col] = df[col].astype(np.int64)
-    for col in ("collective_return", "td_loss", "epsilon", "wall_seconds", "val_return"):
-        df[col] = df[col].astype(np.float64)
-    for col in ("task", "variant", "aggregator"):
-        df[col] = df[col].astype(object)
-    return df
-
-
 def train_seeds(
     runs: Sequence[RunConfig], policy_paths: Sequence[str | Path],
     curve_paths: Sequence[str | Path], threads: int = 1, progress: bool | None = None,
@@ -592,7 +572,7 @@ def train_seeds(
         episode, val = (r.train.episodes - 1, result.validations[-1]["val_return"]) if final else (
             result.best_episode, result.best_val)
         save_policy(policy_path, saved, r, episode, val, extra=extra)
-        write_parquet(curve_frame(result.rows), curve_path, provenance(r.to_dict()))
+        write_table(pd.DataFrame(result.rows), curve_path, TRAIN_SCHEMA, provenance(r.to_dict()))
         summaries.append({
             "best_episode": result.best_episode, "val_return": result.best_val,
             "episodes": r.train.episodes, "env_steps": trainer.env_steps,

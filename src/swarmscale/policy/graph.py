@@ -85,15 +85,6 @@ def neighbours_to_edge_index(nbr: Tensor) -> Tensor:
     return torch.stack([src, dst], dim=0)
 
 
-def batch_vector(num_envs: int, n_agents: int, device: torch.device | str = "cpu") -> Tensor:
-    """PyG ``batch`` vector assigning node ``b * N + i`` to graph ``b``.
-
-    Shapes:
-        output: (num_envs * n_agents,)
-    """
-    return torch.arange(num_envs, device=device).repeat_interleave(n_agents)
-
-
 PAD = -1
 """Neighbour index of an empty slot in a padded neighbour list."""
 

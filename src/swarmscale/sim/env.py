@@ -47,7 +47,6 @@ class SwarmEnv:
             task=task,
             n_agents=n_agents,
         )
-        self.t = 0
 
     def reset(self, episode_seeds: Sequence[int]) -> Tensor:
         """Start one episode per environment from its seed.
@@ -59,7 +58,6 @@ class SwarmEnv:
             raise ValueError(f"episode_seeds: need {self.num_envs} seeds, got {len(episode_seeds)}")
         self.scenario.episode_seeds = [int(s) for s in episode_seeds]
         obs = self.env.reset()
-        self.t = 0
         return torch.stack(obs, dim=1)
 
     def step(self, actions: Tensor) -> tuple[Tensor, Tensor]:
@@ -69,17 +67,12 @@ class SwarmEnv:
             actions: (B, N) int64 in [0, 9) -> obs (B, N, 6), reward (B, N)
         """
         obs, rew, _, _ = self.env.step(list(actions.unbind(dim=1)))
-        self.t += 1
         return torch.stack(obs, dim=1), torch.stack(rew, dim=1)
 
     def positions(self) -> Tensor:
         """Current agent positions, shape (B, N, 2)."""
         return self.scenario.positions()
 
-    @property
-    def done(self) -> bool:
-        """Whether the episode batch has reached ``max_steps``."""
-        return self.t >= self.task.max_steps
 
 
 class ForceSwarmEnv(SwarmEnv):
@@ -109,7 +102,6 @@ class ForceSwarmEnv(SwarmEnv):
             scenario=self.scenario, num_envs=num_envs, device=device, continuous_actions=True,
             max_steps=None, seed=None, task=task, n_agents=n_agents,
         )
-        self.t = 0
         self._forces = ACTION_FORCES.to(device) * task.u_range
         self._agents = list(self.env.world.agents)
         if any(a.u_noise or a.action_script is not None for a in self._agents):
@@ -130,5 +122,4 @@ class ForceSwarmEnv(SwarmEnv):
         env.world.step()
         scenario.post_step()
         env.steps += 1
-        self.t += 1
         return scenario.swarm_observation(), scenario.swarm_reward()
