@@ -161,7 +161,7 @@ def _add_bench(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--no-group", action="store_true",
                    help="skip timing the all-seeds-in-one-batch layout (evaluate_group)")
     p.add_argument("--efficiency", type=float, default=0.75,
-                   help="parallel efficiency of --cores one-thread jobs (DESIGN.md: 1.5/2)")
+                   help="parallel efficiency of --cores one-thread jobs (docs/PERFORMANCE.md)")
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -15,8 +15,8 @@ The fixed per-job costs that a Snakemake ``script:`` job pays before any
 evaluation are measured separately in fresh interpreters: Python start and
 the imports of ``swarmscale.evaluation.evaluate`` (torch, VMAS, PyG) and of
 ``snakemake``. Two projections are printed for ``--cores`` cores (default
-2, with the measured parallel efficiency ``--efficiency``, DESIGN.md: two
-one-thread torch processes give 1.5x the serial throughput):
+2, with the parallel efficiency ``--efficiency`` of one-thread torch
+processes, measured in docs/PERFORMANCE.md):
 
 * one job per (task, variant, seed, N), the DAG as it is: compute + fixed cost per job;
 * one job per (task, variant, seed) looping over all N in one process

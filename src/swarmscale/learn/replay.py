@@ -241,7 +241,7 @@ class ReplayBuffer:
             parts = []
             for key in _BATCH_FIELDS:
                 store = ring.data[key]
-                t = store.view(-1, *store.shape[2:]).index_select(0, rows)  # ~4x t[rows] here
+                t = store.view(-1, *store.shape[2:]).index_select(0, rows)  # faster than t[rows]
                 if t.dtype != torch.float32:
                     t = t.long()
                 parts.append(t.view(c, self.seeds, batch_size, *t.shape[1:]))

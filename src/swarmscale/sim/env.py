@@ -88,7 +88,8 @@ class ForceSwarmEnv(SwarmEnv):
     integration) exactly as ``Environment.step`` does, and reads observations
     and rewards for the whole swarm at once from the scenario. Trajectories,
     observations and rewards are bit-identical to the VMAS environment's
-    (``tests/learn/test_train.py`` checks both tasks); a step costs about half.
+    (``tests/learn/test_train.py`` checks both tasks), and a step is cheaper
+    because the per-agent wrapper work is gone.
     Nothing in these scenarios draws random numbers while stepping, so
     skipping VMAS's RNG swap changes no stream.
     """
