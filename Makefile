@@ -1,6 +1,7 @@
 # swarmscale: the two commands of the README, and a few helpers.
 #   make paper   regenerate the paper (creates .venv from environment.lock when missing)
 #   make test    run the test suite (same setup)
+#   make schema  rewrite the config JSON Schema from the config dataclasses
 SHELL := /bin/bash
 PYTHON ?= python3.11
 VENV := .venv
@@ -8,7 +9,7 @@ BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed-from-lock
 CORES ?= 2
 
-.PHONY: paper test smoke lint lock bench clean-results venv test-slurm test-slurm-quick
+.PHONY: paper test smoke lint lock bench clean-results venv test-slurm test-slurm-quick schema
 
 venv: $(STAMP)
 
@@ -35,6 +36,11 @@ smoke: $(STAMP)
 
 lint: $(STAMP)
 	$(BIN)/ruff check .
+
+# The config JSON Schema is written from the dataclasses of src/swarmscale/config.py
+# (run after adding or changing a config field; tests/test_config.py checks it).
+schema: $(STAMP)
+	$(BIN)/python -c "from swarmscale.config import write_schema; write_schema('src/swarmscale/schemas/config.schema.yaml')"
 
 bench: $(STAMP)
 	$(BIN)/swarmscale bench train

@@ -9,14 +9,23 @@ from swarmscale.config import (
     MODEL_KEYS,
     TASK_KEYS,
     TRAIN_KEYS,
+    AblationsSection,
+    BenchConfig,
     ConfigError,
+    EvalConfig,
     ModelConfig,
+    ReportConfig,
     StudyConfig,
+    StudySection,
+    TaskConfig,
     TrainConfig,
     load_config,
+    schema_from_dataclasses,
     schema_path,
+    schema_yaml,
     validate_config,
 )
+from swarmscale.fields import BOUNDS, object_schema, setting, type_hints
 
 
 @pytest.fixture(scope="module")
@@ -49,6 +58,124 @@ def test_dataclass_defaults_match_paper_yaml(paper_cfg):
     # the dataclass defaults and config.yaml say the same thing (one value, one meaning)
     assert ModelConfig(**paper_cfg["model"]) == ModelConfig()
     assert TrainConfig(**paper_cfg["train"]) == TrainConfig()
+    assert EvalConfig(**paper_cfg["evaluate"]) == EvalConfig()
+    assert BenchConfig(**paper_cfg["bench"]) == BenchConfig()
+    assert ReportConfig(**paper_cfg["report"]) == ReportConfig()
+
+
+def test_bench_and_report_are_typed(paper_cfg):
+    study = validate_config(load_config(["config/config.yaml", "config/smoke.yaml"]))
+    assert study.report.seed == paper_cfg["report"]["seed"] and study.report.n_boot == 200
+    assert study.report.kde_sizes == (15, 20) and study.report.claims == "config/claims.yaml"
+    assert study.bench.n_agents == (10, 20, 40) and study.bench.devices == ("cpu", "cuda")
+    assert study.results == "results"
+    with pytest.raises(ConfigError, match="report: unknown key"):
+        ReportConfig.from_dict({"seeds": 1})
+    with pytest.raises(ConfigError, match="bench.devices"):
+        BenchConfig.from_dict({"devices": ["tpu"]})
+
+
+# --- the schema is written from the dataclasses: one declaration per value
+
+CONFIG_CLASSES = (TaskConfig, ModelConfig, TrainConfig, EvalConfig, BenchConfig, ReportConfig,
+                  StudySection, AblationsSection)
+
+
+def test_committed_schema_is_the_generated_one():
+    assert schema_path().read_text() == schema_yaml(), "run `make schema` and commit the file"
+
+
+def _field_schemas(schema):
+    """Section dataclass -> its field schemas in the generated schema."""
+    props = schema["properties"]
+    task = props["tasks"]["properties"]["obstacle_avoidance"]["properties"]
+    return {TaskConfig: {**task, **props["env"]["properties"]},
+            ModelConfig: props["model"]["properties"], TrainConfig: props["train"]["properties"],
+            EvalConfig: props["evaluate"]["properties"], BenchConfig: props["bench"]["properties"],
+            ReportConfig: props["report"]["properties"],
+            StudySection: props["study"]["properties"],
+            AblationsSection: props["ablations"]["properties"]}
+
+
+def _scalar(schema):
+    """The schema of a value itself: of an item of an array, of the non-null branch."""
+    while True:
+        if "anyOf" in schema:
+            schema = schema["anyOf"][0]
+        elif schema.get("type") == "array":
+            schema = schema["items"]
+        elif schema.get("type") == "object" and "additionalProperties" in schema:
+            schema = schema["additionalProperties"]
+        else:
+            return schema
+
+
+@pytest.mark.parametrize("cls", CONFIG_CLASSES, ids=lambda c: c.__name__)
+def test_every_field_is_in_the_schema_with_its_bounds_and_doc(cls):
+    schemas = _field_schemas(schema_from_dataclasses())[cls]
+    for f in dataclasses.fields(cls):
+        if f.name == "name":
+            continue
+        assert f.name in schemas, f"{cls.__name__}.{f.name} missing from the schema"
+        assert schemas[f.name]["description"], f"{cls.__name__}.{f.name} has no doc"
+        scalar = _scalar(schemas[f.name])
+        for key, (_, keyword) in BOUNDS.items():
+            assert scalar.get(keyword) == f.metadata.get(key), (cls.__name__, f.name, key)
+
+
+def _outside(meta):
+    """Values just outside each declared bound."""
+    return [{"ge": lambda b: b - 1, "gt": lambda b: b, "le": lambda b: b + 1,
+             "lt": lambda b: b}[key](meta[key]) for key in BOUNDS if key in meta]
+
+
+@pytest.mark.parametrize("cls", [ModelConfig, TrainConfig, EvalConfig, BenchConfig, ReportConfig],
+                         ids=lambda c: c.__name__)
+def test_code_built_configs_get_the_schemas_bounds(paper_cfg, cls):
+    """A bound rejects a value both in YAML (the schema) and in code (the dataclass)."""
+    section = {ModelConfig: "model", TrainConfig: "train", EvalConfig: "evaluate",
+               BenchConfig: "bench", ReportConfig: "report"}[cls]
+    hints = type_hints(cls)
+    checked = 0
+    for f in dataclasses.fields(cls):
+        for bad in _outside(f.metadata):
+            value = (bad,) if "tuple[" in str(hints[f.name]) and "None" not in str(
+                hints[f.name]) else bad
+            if "tuple[int, int]" in str(hints[f.name]):
+                value = (bad, 10)
+            with pytest.raises(ConfigError, match=f.name):
+                cls(**{f.name: value})
+            cfg = _bad(paper_cfg, (section, f.name), list(value) if isinstance(value, tuple)
+                       else value)
+            with pytest.raises(ConfigError, match="invalid config"):
+                validate_config(cfg)
+            checked += 1
+    assert checked >= 3
+
+
+def test_adding_a_field_is_one_declaration():
+    """A new training key needs one dataclass field (plus its config.yaml line): the
+    schema entry, its bounds, its doc, 'required' and the generic check follow from it."""
+
+    @dataclasses.dataclass(frozen=True)
+    class Extended(TrainConfig):
+        warm_start: int = setting(3, ge=1)
+        """Episodes of warm start before learning."""
+
+    section = object_schema(Extended)
+    assert section["properties"]["warm_start"] == {
+        "type": "integer", "minimum": 1, "description": "Episodes of warm start before learning."}
+    assert "warm_start" in section["required"] and section["additionalProperties"] is False
+    assert Extended().warm_start == 3
+    with pytest.raises(ConfigError, match="warm_start: must be >= 1, got 0"):
+        Extended(warm_start=0)
+
+
+def test_the_tasks_obstacle_keys_are_required_only_with_an_obstacle(schema):
+    tasks = schema["properties"]["tasks"]["properties"]
+    assert "obstacle_center" in tasks["obstacle_avoidance"]["required"]
+    assert "obstacle_center" not in tasks["go_to_position"]["required"]
+    assert {"goal", "spawn_std"} <= set(tasks["go_to_position"]["required"])
 
 
 def test_epsilon_endpoints():
@@ -99,6 +226,12 @@ def _bad(cfg, path, value):
         (("evaluate", "n_agents"), [1, 10], "evaluate.n_agents.0"),
         (("model", "aggregator"), "transformer", "model.aggregator"),
         (("variants", "k3"), {"kk": 3}, "'kk' was unexpected"),
+        (("env", "drag"), 1.5, "env.drag"),
+        (("train", "eps_decay"), -1.0, "train.eps_decay"),
+        (("evaluate", "record_episodes"), -1, "evaluate.record_episodes"),
+        (("report", "kde_sizes"), [], "report.kde_sizes"),
+        (("bench", "devices"), ["tpu"], "bench.devices.0"),
+        (("study", "seeds"), [-1], "study.seeds.0"),
     ],
 )
 def test_bad_config_names_key(paper_cfg, path, value, needle):

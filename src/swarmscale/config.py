@@ -1,16 +1,23 @@
 """Typed, validated study configuration.
 
-One value has one home: ``config/config.yaml`` holds it, the JSON Schema
-``schemas/config.schema.yaml`` type-checks it, and the frozen dataclasses here
-carry it into the code. Snakemake (``workflow/rules/common.smk``) and the CLI
-both validate through :func:`validate_config`, so a bad key fails the same way
-everywhere, before any job runs.
+One value has one home. The frozen dataclasses here declare every key of
+``config/config.yaml``: its type, default, bounds (field metadata, see
+:mod:`swarmscale.fields`) and meaning (the string under the field).
+:func:`schema_from_dataclasses` writes the JSON Schema
+``schemas/config.schema.yaml`` from them (``make schema``; a test keeps the
+committed file equal to it), and one generic check in each ``__post_init__``
+applies the same bounds to configs built in code. Snakemake
+(``workflow/rules/common.smk``) and the CLI both validate through
+:func:`validate_config`, so a bad key fails the same way everywhere, before
+any job runs.
 
 A *variant* is a name mapped to flat overrides of :class:`ModelConfig`,
 :class:`TrainConfig` fields (``variants: {k3: {k: 3}}``); :meth:`StudyConfig.run`
 resolves ``(task, variant, seed)`` into the fully resolved :class:`RunConfig`
 that a training or evaluation job uses, stores in its checkpoint and hashes
 into its Parquet metadata.
+
+This module does not import torch (the DAG parses without it).
 """
 
 from __future__ import annotations
@@ -23,18 +30,39 @@ from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal, get_args
 
 import yaml
 
-TASKS = ("go_to_position", "obstacle_avoidance")
+from swarmscale.fields import (
+    ConfigError,
+    check_fields,
+    object_schema,
+    property_schemas,
+    setting,
+)
+
+__all__ = [
+    "AGGREGATORS", "BASELINES", "TASKS", "AblationsSection", "BenchConfig", "ConfigError",
+    "EvalConfig", "ModelConfig", "ReportConfig", "RunConfig", "StudyConfig", "StudySection",
+    "TaskConfig", "TrainConfig", "load_config", "schema_from_dataclasses", "validate_config",
+]
+
+TaskName = Literal["go_to_position", "obstacle_avoidance"]
+Aggregator = Literal["gat", "gcn", "sage", "mean", "max", "sum", "none"]
+Baseline = Literal["random", "greedy"]
+
+TASKS: tuple[str, ...] = get_args(TaskName)
 """Task names known to :mod:`swarmscale.sim.tasks`."""
 
-AGGREGATORS = ("gat", "gcn", "sage", "mean", "max", "sum", "none")
+AGGREGATORS: tuple[str, ...] = get_args(Aggregator)
 """Message-passing layers known to :mod:`swarmscale.policy.model` (``none`` = no communication)."""
 
-BASELINES = ("random", "greedy")
+BASELINES: tuple[str, ...] = get_args(Baseline)
 """Non-learned policies evaluated as variants (see :mod:`swarmscale.policy.baselines`)."""
+
+NAME = r"[A-Za-z0-9_]+"
+"""What a variant name may contain (it becomes a path segment and a wildcard value)."""
 
 TRAIN_SEED_BASE = 10_000_000
 """First training start-state seed: episode e of seed s starts from BASE + SEEDS_PER_RUN s + e."""
@@ -42,100 +70,66 @@ SEEDS_PER_RUN = 100_000
 """Start-state seeds reserved per training seed (the most episodes one run may have)."""
 
 
-class ConfigError(ValueError):
-    """A configuration value is invalid; the message names the offending key."""
-
-
-def _tuple2(value: Iterable[float], key: str) -> tuple[float, float]:
-    out = tuple(float(v) for v in value)
-    if len(out) != 2:
-        raise ConfigError(f"{key}: expected two numbers [x, y], got {list(value)!r}")
-    return out  # type: ignore[return-value]
-
-
 @dataclass(frozen=True)
 class TaskConfig:
     """Geometry, reward and physics of one swarm task (both VMAS scenarios)."""
 
-    name: str
+    name: TaskName
     """Task name: ``go_to_position`` or ``obstacle_avoidance``."""
     goal: tuple[float, float] = (-0.8, 0.8)
     """Goal position g in metres (paper Table 2: (0.8, 0.8) with signs dropped)."""
     spawn_center: tuple[float, float] = (0.9, -0.9)
     """Mean of the swarm's start centre in metres."""
-    spawn_std: float = 0.4
+    spawn_std: float = setting(0.4, ge=0)
     """Std of the Gaussian noise added to the start centre, per episode (metres)."""
-    spacing: float = 0.15
+    spacing: float = setting(0.15, gt=0)
     """Spacing of the square start grid around the centre (metres)."""
-    obstacle_center: tuple[float, float] | None = None
+    obstacle_center: tuple[float, float] | None = setting(None, obstacle=True)
     """Obstacle centre o in metres; ``None`` for a task without obstacle."""
-    obstacle_radius: float = 0.2
+    obstacle_radius: float = setting(0.2, gt=0, obstacle=True)
     """Obstacle radius R in metres (paper Table 2: 0.2)."""
-    alpha: float = 2.5
+    alpha: float = setting(2.5, ge=0, obstacle=True)
     """Weight of the obstacle penalty in Eq. (17) (paper: 2.5)."""
-    d_thresh: float = 0.3
+    d_thresh: float = setting(0.3, ge=0, obstacle=True)
     """Penalty threshold distance d_thresh of Eq. (17), centre to centre (metres)."""
-    max_steps: int = 100
+    max_steps: int = setting(100, ge=1, env=True)
     """Episode length in steps (paper: at most 100)."""
-    agent_radius: float = 0.05
+    agent_radius: float = setting(0.05, gt=0, env=True)
     """Agent disc radius in metres (VMAS default)."""
-    dt: float = 0.1
+    dt: float = setting(0.1, gt=0, env=True)
     """Simulation step in seconds (VMAS default)."""
-    drag: float = 0.25
+    drag: float = setting(0.25, ge=0, le=1, env=True)
     """Linear drag of the VMAS world (VMAS default)."""
-    u_range: float = 1.0
+    u_range: float = setting(1.0, gt=0, env=True)
     """Force magnitude per axis of a discrete action (VMAS default)."""
-    contact_margin: float = 0.01
+    contact_margin: float = setting(0.01, ge=0, env=True)
     """Extra distance (metres) within which two bodies count as in contact."""
-    reward: str = "individual"
+    reward: Literal["individual", "shared"] = setting("individual", optional=True)
     """What each agent learns from: individual (its own Eq. 16/17 reward, the paper) or shared
     (the swarm's sum, every agent the same value: the authors' Go-to-Position reward)."""
-    penalty_from: str = "centre"
+    penalty_from: Literal["centre", "surface"] = setting("centre", optional=True)
     """Where Eq. (17)'s obstacle distance is measured from: centre (||p_i - o||, the paper) or
     surface (||p_i - o|| - R - agent_radius, the authors' code, with d_thresh 1.0)."""
-    train_spawn_std: float | None = None
+    train_spawn_std: float | None = setting(None, ge=0, optional=True)
     """Start-centre noise of training and validation episodes (metres); None = spawn_std. The
     authors' Obstacle Avoidance trained from one fixed start (0) and tested with noise."""
-    eval_max_steps: int | None = None
+    eval_max_steps: int | None = setting(None, ge=1, optional=True)
     """Length of evaluation episodes in steps; None = max_steps (the authors tested
     Go-to-Position for 50 steps)."""
-    obs_frame: str = "world"
+    obs_frame: Literal["world", "goal"] = setting("world", optional=True)
     """Frame of an agent's position and goal in its observation: world ([x, y, vx, vy, gx, gy],
     the authors' code) or goal ([x - gx, y - gy, vx, vy, 0, 0]: centred on the goal, one
     reading of the paper's "normalized to a local frame")."""
-    index_feature: bool = False
+    index_feature: bool = setting(False, optional=True)
     """Append the agent's index 0..N-1 as a 7th observation feature, unnormalised (the authors'
     code; it breaks permutation invariance). The model's n_obs must then be 7."""
 
     def __post_init__(self) -> None:
         if self.name not in TASKS:
             raise ConfigError(f"task: unknown task {self.name!r}; expected one of {TASKS}")
-        object.__setattr__(self, "goal", _tuple2(self.goal, "goal"))
-        object.__setattr__(self, "spawn_center", _tuple2(self.spawn_center, "spawn_center"))
-        if self.obstacle_center is not None:
-            object.__setattr__(
-                self, "obstacle_center", _tuple2(self.obstacle_center, "obstacle_center")
-            )
+        check_fields(self)
         if self.name == "obstacle_avoidance" and self.obstacle_center is None:
             raise ConfigError("tasks.obstacle_avoidance.obstacle_center: required for this task")
-        for key in ("spawn_std", "alpha", "d_thresh", "contact_margin"):
-            if getattr(self, key) < 0:
-                raise ConfigError(f"{key}: must be >= 0, got {getattr(self, key)}")
-        for key in ("spacing", "obstacle_radius", "agent_radius", "dt", "u_range"):
-            if getattr(self, key) <= 0:
-                raise ConfigError(f"{key}: must be > 0, got {getattr(self, key)}")
-        if self.max_steps < 1:
-            raise ConfigError(f"max_steps: must be >= 1, got {self.max_steps}")
-        if self.reward not in ("individual", "shared"):
-            raise ConfigError(f"reward: unknown mode {self.reward!r}; expected individual | shared")
-        if self.penalty_from not in ("centre", "surface"):
-            raise ConfigError(f"penalty_from: expected centre | surface, got {self.penalty_from!r}")
-        if self.train_spawn_std is not None and self.train_spawn_std < 0:
-            raise ConfigError(f"train_spawn_std: must be >= 0 or null, got {self.train_spawn_std}")
-        if self.eval_max_steps is not None and self.eval_max_steps < 1:
-            raise ConfigError(f"eval_max_steps: must be >= 1 or null, got {self.eval_max_steps}")
-        if self.obs_frame not in ("world", "goal"):
-            raise ConfigError(f"obs_frame: expected world | goal, got {self.obs_frame!r}")
 
     @property
     def has_obstacle(self) -> bool:
@@ -170,107 +164,92 @@ class TaskConfig:
 class ModelConfig:
     """Graph Q-network architecture and the k-NN neighbourhood it reads."""
 
-    aggregator: str = "gat"
+    aggregator: Aggregator = "gat"
     """Message-passing layer: gat, gcn, sage, mean, max, sum, or none (no communication)."""
-    hidden: int = 32
+    hidden: int = setting(32, ge=1)
     """Width d of the message-passing embeddings (paper: 32)."""
-    layers: int = 1
+    layers: int = setting(1, ge=1)
     """Number K of message-passing layers / communication rounds (paper: 1)."""
-    dropout: float = 0.1
+    dropout: float = setting(0.1, ge=0, lt=1)
     """Dropout on the embedding after each message-passing layer (paper: 0.1)."""
-    head_hidden: int = 32
+    head_hidden: int = setting(32, ge=1)
     """Width of each hidden layer of the MLP head (paper: 32)."""
-    head_layers: int = 2
+    head_layers: int = setting(2, ge=0)
     """Number of hidden layers of the MLP head (paper: 2, ReLU)."""
-    activation: str = "relu"
+    activation: Literal["relu", "tanh", "elu"] = "relu"
     """Non-linearity after each message-passing layer (relu, tanh or elu; paper: unstated)."""
     self_loops: bool = True
     """Whether a node also attends to / aggregates its own embedding (paper: unstated)."""
-    k: int = 5
+    k: int = setting(5, ge=1)
     """Neighbours per agent in the k-NN graph, recomputed every step (paper: 5)."""
-    train_graph: str = "knn"
+    train_graph: Literal["knn", "complete"] = "knn"
     """Graph of training and validation: knn (the paper) or complete (the authors' code: every
     other agent, plus one (0, 0) edge, independent of positions)."""
-    test_graph: str = "knn"
+    test_graph: Literal["knn", "authors"] = "knn"
     """Graph of evaluation: knn (the paper, decentralised execution of Algorithm 2) or authors
     (k nearest including self, every edge in both directions, plus (0, 0); duplicates count)."""
-    n_obs: int = 6
-    """Observation width [x, y, vx, vy, gx, gy] (fixed by the tasks)."""
-    n_actions: int = 9
+    n_obs: Literal[6, 7] = 6
+    """Observation width [x, y, vx, vy, gx, gy] (fixed by the tasks); 7 with the agent-index
+    feature (index_feature)."""
+    n_actions: Literal[9] = 9
     """Number of discrete actions (fixed by the tasks)."""
 
     def __post_init__(self) -> None:
-        if self.aggregator not in AGGREGATORS:
-            raise ConfigError(
-                f"aggregator: unknown aggregator {self.aggregator!r}; expected one of {AGGREGATORS}"
-            )
-        if self.train_graph not in ("knn", "complete"):
-            raise ConfigError(f"train_graph: expected knn | complete, got {self.train_graph!r}")
-        if self.test_graph not in ("knn", "authors"):
-            raise ConfigError(f"test_graph: expected knn | authors, got {self.test_graph!r}")
-        if self.activation not in ("relu", "tanh", "elu"):
-            raise ConfigError(f"activation: unknown activation {self.activation!r}")
-        for key in ("hidden", "layers", "head_hidden", "k", "n_obs", "n_actions"):
-            if getattr(self, key) < 1:
-                raise ConfigError(f"{key}: must be >= 1, got {getattr(self, key)}")
-        if self.head_layers < 0:
-            raise ConfigError(f"head_layers: must be >= 0, got {self.head_layers}")
-        if not 0.0 <= self.dropout < 1.0:
-            raise ConfigError(f"dropout: must be in [0, 1), got {self.dropout}")
+        check_fields(self)
 
 
 @dataclass(frozen=True)
 class TrainConfig:
     """DGQL training hyperparameters (Algorithm 1, paper Table 2)."""
 
-    episodes: int = 1000
+    episodes: int = setting(1000, ge=1)
     """Training episodes T_max (paper: 1000)."""
-    n_agents: int = 10
+    n_agents: int = setting(10, ge=2)
     """Training swarm size N_train (paper: 10)."""
-    n_agents_range: tuple[int, int] | None = None
+    n_agents_range: tuple[int, int] | None = setting(None, ge=2)
     """Scale-aware training: draw N per episode batch uniformly from [lo, hi] (None = fixed)."""
-    num_envs: int = 10
+    num_envs: int = setting(10, ge=1)
     """Episodes collected in parallel in one VMAS batch; totals are unchanged (1 = paper)."""
-    lr: float = 1e-3
+    lr: float = setting(1e-3, gt=0)
     """Adam learning rate (paper: 1e-3)."""
-    buffer_capacity: int = 1_000_000
+    buffer_capacity: int = setting(1_000_000, ge=1)
     """Replay capacity in whole-swarm transitions (paper: 1e6)."""
-    batch_size: int = 32
+    batch_size: int = setting(32, ge=1)
     """Transitions per gradient step (paper: 32)."""
-    gamma: float = 0.99
+    gamma: float = setting(0.99, ge=0, le=1)
     """Discount factor (paper: 0.99)."""
-    target_update: int = 200
+    target_update: int = setting(200, ge=1)
     """Hard target-network update period, in target_update_unit (paper: 200)."""
-    target_update_unit: str = "grad_steps"
+    target_update_unit: Literal["grad_steps", "env_steps"] = "grad_steps"
     """What target_update counts: grad_steps (gradient steps, our reading of the paper) or
     env_steps (environment steps of the whole run, one global counter: the authors' code)."""
-    eps_start: float = 1.0
+    eps_start: float = setting(1.0, ge=0, le=1)
     """epsilon_0 of epsilon = max(eps_min, eps_start * exp(-eps_decay * episode)) (paper: 1)."""
-    eps_min: float = 0.01
+    eps_min: float = setting(0.01, ge=0, le=1)
     """epsilon_min (paper: 0.01)."""
-    eps_decay: float = 1e-3
+    eps_decay: float = setting(1e-3, ge=0)
     """Decay rate lambda per episode (paper: 1e-3)."""
-    eps_lag: int = 0
+    eps_lag: int = setting(0, ge=0)
     """Episodes the schedule lags: episode e uses epsilon(e - eps_lag), eps_start before (the
     authors' code decays after each episode, so its episodes 0 and 1 both use eps_start: 1)."""
-    exploration: str = "per_agent"
+    exploration: Literal["per_agent", "joint"] = "per_agent"
     """epsilon-greedy draw: per_agent (paper) or joint (one draw for the whole swarm)."""
-    grad_clip: float | None = None
+    grad_clip: float | None = setting(None, gt=0)
     """Gradient-norm clipping threshold (None = off, as in the paper)."""
-    learning_starts: int = 32
+    learning_starts: int = setting(32, ge=1)
     """Transitions in the buffer before the first gradient step (= one batch)."""
-    updates_per_step: int = 1
+    updates_per_step: int = setting(1, ge=1)
     """Gradient steps per collected environment step (paper: 1)."""
-    validate_every: int = 10
+    validate_every: int = setting(10, ge=1)
     """Run greedy validation every this many episodes (and after the last)."""
-    validation_episodes: int = 8
+    validation_episodes: int = setting(8, ge=1)
     """Greedy validation episodes per validation round (fixed seeds)."""
-    validation_seed: int = 900_000
+    validation_seed: int = setting(900_000, ge=0)
     """Base seed of the validation episodes' start states."""
-    checkpoint: str = "best"
+    checkpoint: Literal["best", "final"] = "best"
     """Weights saved as policy.pt: best (the best validation return, the paper) or final (the
     weights after the last episode, the authors' code)."""
-    backend: str = "dense"
+    backend: Literal["pyg", "dense"] = "dense"
     """Forward of the learning step: dense (k-NN gather form, tested equal to PyG) or pyg
     (the PyG layers, the reference; eager only, seed by seed)."""
     compile: bool = True
@@ -279,40 +258,15 @@ class TrainConfig:
     C++ compiler. With false, the same step runs eagerly."""
 
     def __post_init__(self) -> None:
-        for key in (
-            "episodes", "n_agents", "num_envs", "buffer_capacity", "batch_size",
-            "target_update", "updates_per_step", "validate_every", "validation_episodes",
-        ):
-            if getattr(self, key) < 1:
-                raise ConfigError(f"{key}: must be >= 1, got {getattr(self, key)}")
-        if self.n_agents < 2:
-            raise ConfigError(f"n_agents: a swarm needs at least 2 agents, got {self.n_agents}")
+        check_fields(self)
         if self.n_agents_range is not None:
-            lo, hi = (int(v) for v in self.n_agents_range)
-            if not 2 <= lo <= hi:
+            lo, hi = self.n_agents_range
+            if not lo <= hi:
                 raise ConfigError(f"n_agents_range: need 2 <= lo <= hi, got {[lo, hi]}")
-            object.__setattr__(self, "n_agents_range", (lo, hi))
-        if not 0.0 <= self.gamma <= 1.0:
-            raise ConfigError(f"gamma: must be in [0, 1], got {self.gamma}")
-        if self.lr <= 0:
-            raise ConfigError(f"lr: must be > 0, got {self.lr}")
-        if not 0.0 <= self.eps_min <= self.eps_start <= 1.0:
+        if not self.eps_min <= self.eps_start:
             raise ConfigError("eps_min/eps_start: need 0 <= eps_min <= eps_start <= 1")
-        if self.target_update_unit not in ("grad_steps", "env_steps"):
-            raise ConfigError(f"target_update_unit: expected grad_steps | env_steps, got "
-                              f"{self.target_update_unit!r}")
-        if self.eps_lag < 0:
-            raise ConfigError(f"eps_lag: must be >= 0, got {self.eps_lag}")
-        if self.checkpoint not in ("best", "final"):
-            raise ConfigError(f"checkpoint: expected best | final, got {self.checkpoint!r}")
-        if self.exploration not in ("per_agent", "joint"):
-            raise ConfigError(f"exploration: unknown mode {self.exploration!r}")
-        if self.backend not in ("pyg", "dense"):
-            raise ConfigError(f"backend: unknown backend {self.backend!r}")
         if self.backend == "pyg" and self.compile:
             raise ConfigError("backend: pyg runs eager only; set compile: false")
-        if self.grad_clip is not None and self.grad_clip <= 0:
-            raise ConfigError(f"grad_clip: must be > 0 or null, got {self.grad_clip}")
         if self.learning_starts < self.batch_size:
             raise ConfigError("learning_starts: must be >= batch_size")
 
@@ -333,33 +287,136 @@ class TrainConfig:
 class EvalConfig:
     """Zero-shot evaluation protocol."""
 
-    n_agents: tuple[int, ...] = (10, *range(15, 31))
+    n_agents: tuple[int, ...] = setting((10, *range(15, 31)), ge=2)
     """Swarm sizes to evaluate (the training size and 15..30)."""
-    episodes: int = 32
+    episodes: int = setting(32, ge=1)
     """Greedy episodes per (task, variant, seed, N), one VMAS batch."""
-    seed: int = 1_000_000
+    seed: int = setting(1_000_000, ge=0)
     """Base seed: episode e at size N of a task starts from the same state for every policy."""
-    goal_radius: float = 0.1
+    goal_radius: float = setting(0.1, gt=0)
     """Radius around the goal that counts as 'arrived' (frac_in_goal), metres."""
-    distance_threshold: float = 0.2
+    distance_threshold: float = setting(0.2, gt=0)
     """Mean goal distance that defines time_to_threshold, metres."""
-    record_episodes: int = 4
+    record_episodes: int = setting(4, ge=0)
     """Episodes per job whose positions go to positions.parquet (the MCAP holds all)."""
-    hit_radius: float = 0.3
+    hit_radius: float = setting(0.3, gt=0)
     """Centre distance to the obstacle (metres) within which an agent-step counts as a hit in
     obstacle_hits: the authors' count (surface distance <= 0.2 with their 0.05 m obstacle)."""
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "n_agents", tuple(int(n) for n in self.n_agents))
-        if not self.n_agents:
-            raise ConfigError("evaluate.n_agents: the list of swarm sizes is empty")
-        bad = [n for n in self.n_agents if n < 2]
-        if bad:
-            raise ConfigError(f"evaluate.n_agents: swarm sizes must be >= 2, got {bad}")
-        if self.episodes < 1:
-            raise ConfigError(f"evaluate.episodes: must be >= 1, got {self.episodes}")
-        if not self.hit_radius > 0:
-            raise ConfigError(f"evaluate.hit_radius: must be > 0, got {self.hit_radius}")
+        check_fields(self, "evaluate.")
+
+
+@dataclass(frozen=True)
+class BenchConfig:
+    """The cost-benchmark grid and timing protocol (the ``bench:`` config section, Fig. 1)."""
+
+    n_agents: tuple[int, ...] = setting((10, 100, 1000, 10000, 100000), ge=2, optional=True)
+    """Swarm sizes N of the n sweep."""
+    hidden: tuple[int, ...] = setting((8, 16, 32, 64, 128, 256), ge=1, optional=True)
+    """Widths d of the d sweep."""
+    k: tuple[int, ...] = setting((1, 2, 4, 8, 16, 32), ge=1, optional=True)
+    """Neighbour counts k of the k sweep."""
+    layers: tuple[int, ...] = setting((1, 2, 3), ge=1, optional=True)
+    """Layer counts K of the K sweep."""
+    base_n_agents: int = setting(1000, ge=2, optional=True)
+    """Swarm size of the d, k and K sweeps (d, k, K of the base point: the study's model)."""
+    tie_head_width: bool = setting(True, optional=True)
+    """The MLP head's hidden width follows d (paper: both 32)."""
+    decentralised_n: tuple[int, ...] = setting((10, 100, 1000, 10000), ge=2, optional=True)
+    """Swarm sizes at which the end-to-end ``act`` (with its O(N^2) sensing) is also timed."""
+    max_agents_timed: int = setting(256, ge=1, optional=True)
+    """Agents the single-agent ``ego`` measurement cycles over (sampled without replacement)."""
+    batch_agents: int = setting(4096, ge=1, optional=True)
+    """Agents of one ``ego_batch`` call (sampled with replacement, so the same for every N)."""
+    min_run_time: float = setting(0.05, gt=0, optional=True)
+    """Seconds of measurement per case, round and clock (``blocked_autorange``)."""
+    max_run_time: float = setting(10.0, gt=0, optional=True)
+    """Seconds of measurement at most per case for calls slower than ``min_run_time``."""
+    min_repeats: int = setting(3, ge=1, optional=True)
+    """Calls per case, over all rounds, for calls slower than ``min_run_time`` (budget allowing)."""
+    rounds: int = setting(5, ge=1, optional=True)
+    """Interleaved measurement rounds over the whole grid (times are pooled)."""
+    warmup: int = setting(2, ge=0, optional=True)
+    """Untimed calls per case before the first round."""
+    devices: tuple[Literal["cpu", "cuda"], ...] = setting(("cpu", "cuda"), optional=True)
+    """Devices to time; cuda is skipped when unavailable."""
+    seed: int = setting(0, ge=0, optional=True)
+    """Seed of the weights, positions, observations and agent samples."""
+
+    def __post_init__(self) -> None:
+        check_fields(self, "bench.")
+
+    @classmethod
+    def from_dict(cls, raw: Mapping[str, Any] | None) -> BenchConfig:
+        """Build from the ``bench:`` section, rejecting unknown keys by name."""
+        return _from_section(cls, raw, "bench")
+
+
+@dataclass(frozen=True)
+class ReportConfig:
+    """Statistics and figures of the report (the ``report:`` config section)."""
+
+    seed: int = setting(20251101, ge=0)
+    """Bootstrap seed: the report is bit-identical on rerun."""
+    n_boot: int = setting(2000, ge=1)
+    """Bootstrap resamples."""
+    kde_sizes: tuple[int, ...] = setting((15, 20, 25, 29), ge=2)
+    """Swarm sizes of Fig. 6 (paper: 15, 20, 25, 29); sizes of evaluate.n_agents."""
+    trajectory_sizes: tuple[int, ...] = setting((15, 20, 26, 29), ge=2)
+    """Swarm sizes of Fig. 7 (paper: 15, 20, 26, 29); sizes of evaluate.n_agents."""
+    claims: str = setting("config/claims.yaml", min_length=1)
+    """Path of the paper's claims as statistical tests (relative to the working directory)."""
+
+    def __post_init__(self) -> None:
+        check_fields(self, "report.")
+
+    @classmethod
+    def from_dict(cls, raw: Mapping[str, Any] | None) -> ReportConfig:
+        """Build from the ``report:`` section, rejecting unknown keys by name."""
+        return _from_section(cls, raw, "report")
+
+
+def _from_section(cls: type, raw: Mapping[str, Any] | None, section: str) -> Any:
+    """``cls(**raw)``, naming unknown keys of the YAML section ``section``."""
+    raw = dict(raw or {})
+    known = {f.name for f in dataclasses.fields(cls)}
+    unknown = sorted(set(raw) - known)
+    if unknown:
+        raise ConfigError(f"{section}: unknown key(s) {unknown}; expected some of {sorted(known)}")
+    return cls(**raw)
+
+
+@dataclass(frozen=True)
+class StudySection:
+    """Which tasks, seeds, variants and baselines the study runs (the ``study:`` section)."""
+
+    tasks: tuple[TaskName, ...]
+    """Tasks in the study (the two VMAS tasks of Section 5.1)."""
+    seeds: tuple[int, ...] = setting(ge=0)
+    """Training seeds of the main variants."""
+    variants: tuple[str, ...] = setting(pattern=NAME)
+    """Main variants: trained with every seed, evaluated at every N (the paper: dgql)."""
+    baselines: tuple[Baseline, ...] = setting((), min_items=0)
+    """Non-learned policies evaluated on the same episodes."""
+
+    def __post_init__(self) -> None:
+        check_fields(self, "study.")
+
+
+@dataclass(frozen=True)
+class AblationsSection:
+    """Ablation variants' seeds and the groups compared (the ``ablations:`` section)."""
+
+    seeds: tuple[int, ...] = setting(ge=0)
+    """Training seeds of ablation variants (main variants reuse their study seeds)."""
+    groups: dict[str, tuple[str, ...]] = setting(pattern=NAME)
+    """Group name -> variants compared in that group's report section."""
+    run: tuple[str, ...] = setting(min_items=0)
+    """Groups in the DAG (a subset of groups)."""
+
+    def __post_init__(self) -> None:
+        check_fields(self, "ablations.")
 
 
 @dataclass(frozen=True)
@@ -440,16 +497,27 @@ class StudyConfig:
     """Default training hyperparameters (the paper's)."""
     evaluate: EvalConfig
     """Evaluation protocol."""
+    bench: BenchConfig = field(default_factory=BenchConfig)
+    """Cost-microbenchmark grid and timing protocol (Fig. 1)."""
+    report: ReportConfig = field(default_factory=ReportConfig)
+    """Statistics and figure settings of the report."""
+    results: str = setting("results", min_length=1)
+    """Directory every output of the DAG is written under (a profile can move it)."""
+    # Deprecated: read the typed sections above (study.bench, study.report) instead.
+    # Kept only while swarmscale.bench.cost, workflow/rules/bench.smk and
+    # tests/evaluation/test_evaluate.py still read it; remove with their last use.
     raw: dict[str, Any] = field(repr=False, compare=False, default_factory=dict)
-    """The validated config dict (for sections other modules own: bench, report)."""
+    """The validated config dict (deprecated; use the typed fields)."""
 
     @classmethod
     def from_dict(cls, cfg: Mapping[str, Any]) -> StudyConfig:
         """Build from a schema-valid config dict, raising :class:`ConfigError` on bad values."""
-        study = cfg["study"]
-        env = dict(cfg["env"])
+        study = StudySection(**_section(cfg, "study"))
+        ablations = _section(cfg, "ablations")
+        ablations = AblationsSection(**{"run": list(ablations.get("groups", {})), **ablations})
+        env = dict(_section(cfg, "env"))
         task_configs = {}
-        for name in study["tasks"]:
+        for name in study.tasks:
             if name not in cfg["tasks"]:
                 raise ConfigError(f"tasks.{name}: study.tasks names it but it has no section")
             task_configs[name] = TaskConfig(name=name, **env, **cfg["tasks"][name])
@@ -457,36 +525,33 @@ class StudyConfig:
         for name in overrides:
             if name in BASELINES:
                 raise ConfigError(f"variants.{name}: the name is reserved for a baseline")
-        ablations = cfg.get("ablations", {})
-        defined = {g: tuple(v) for g, v in ablations.get("groups", {}).items()}
-        enabled = ablations.get("run", list(defined))
-        for g in enabled:
-            if g not in defined:
+        for g in ablations.run:
+            if g not in ablations.groups:
                 raise ConfigError(
                     f"ablations.run: unknown ablation group {g!r}; define it in groups"
                 )
-        groups = {g: defined[g] for g in enabled}
-        for where, names in [("study.variants", study["variants"])] + [
+        groups = {g: ablations.groups[g] for g in ablations.run}
+        for where, names in [("study.variants", study.variants)] + [
             (f"ablations.groups.{g}", v) for g, v in groups.items()
         ]:
             for name in names:
                 if name not in overrides:
                     raise ConfigError(f"{where}: unknown variant {name!r}; define it in variants")
-        for name in study.get("baselines", []):
-            if name not in BASELINES:
-                raise ConfigError(f"study.baselines: unknown baseline {name!r}")
         self = cls(
-            tasks=tuple(study["tasks"]),
-            seeds=tuple(int(s) for s in study["seeds"]),
-            variants=tuple(study["variants"]),
-            baselines=tuple(study.get("baselines", ())),
-            ablation_seeds=tuple(int(s) for s in cfg.get("ablations", {}).get("seeds", ())),
+            tasks=study.tasks,
+            seeds=study.seeds,
+            variants=study.variants,
+            baselines=study.baselines,
+            ablation_seeds=ablations.seeds,
             ablation_groups=groups,
             variant_overrides=overrides,
             task_configs=task_configs,
             model=ModelConfig(**cfg["model"]),
             train=TrainConfig(**cfg["train"]),
             evaluate=EvalConfig(**cfg["evaluate"]),
+            bench=BenchConfig.from_dict(cfg.get("bench")),
+            report=ReportConfig.from_dict(cfg.get("report")),
+            results=str(cfg.get("results", "results")),
             raw=copy.deepcopy(dict(cfg)),
         )
         for name in overrides:  # resolve every variant once so bad overrides fail now
@@ -527,10 +592,6 @@ class StudyConfig:
             if episodes > SEEDS_PER_RUN:
                 raise ConfigError(f"train.episodes: at most {SEEDS_PER_RUN} per run (the seed "
                                   f"block of one training seed), got {episodes} for variant {v}")
-        bad = [s for s in (*self.seeds, *self.ablation_seeds) if int(s) < 0]
-        if bad:
-            raise ConfigError(f"study.seeds/ablations.seeds: training seeds must be >= 0, "
-                              f"got {bad}")
         ranges = self.seed_ranges()
         stages = list(ranges)
         for i, a in enumerate(stages):
@@ -643,6 +704,13 @@ class StudyConfig:
         return jobs
 
 
+def _section(cfg: Mapping[str, Any], name: str) -> Mapping[str, Any]:
+    """The section ``name`` of a config dict; a missing one is named."""
+    if not isinstance(cfg.get(name), Mapping):
+        raise ConfigError(f"{name}: missing section (a mapping)")
+    return cfg[name]
+
+
 def schema_path() -> Path:
     """Path of the packaged JSON Schema (``workflow/schemas`` links to the same file)."""
     return Path(str(resources.files("swarmscale") / "schemas" / "config.schema.yaml"))
@@ -708,3 +776,112 @@ def config_hash(data: Mapping[str, Any]) -> str:
     """Short sha256 (16 hex digits) of the canonical JSON of ``data``."""
     blob = json.dumps(data, sort_keys=True, separators=(",", ":"), default=list)
     return hashlib.sha256(blob.encode()).hexdigest()[:16]
+
+
+# --- the JSON Schema, written from the dataclasses -------------------------
+
+SCHEMA_HEADER = (
+    "# JSON Schema (draft 2020-12) of config/config.yaml, validated by workflow/rules/common.smk\n"
+    "# (snakemake.utils.validate) and by the CLI. GENERATED from the dataclasses in\n"
+    "# src/swarmscale/config.py by `make schema`; do not edit (a test compares the two).\n"
+)
+"""Comment lines at the top of the written schema file."""
+
+
+def _env_key(f: dataclasses.Field) -> bool:
+    return bool(f.metadata.get("env"))
+
+
+def _task_key(f: dataclasses.Field) -> bool:
+    return f.name != "name" and not f.metadata.get("env")
+
+
+def _task_schema(task: str) -> dict[str, Any]:
+    """The ``tasks.<task>`` section: the task keys; obstacle keys required only with one."""
+    obstacle = task == "obstacle_avoidance"
+
+    def required(f: dataclasses.Field) -> bool:
+        return not f.metadata.get("optional") and (obstacle or not f.metadata.get("obstacle"))
+
+    return object_schema(TaskConfig, keep=_task_key, required=required,
+                         description=f"The {task} task (keys of TaskConfig).")
+
+
+def _refs(section: str, cls: type, keep: Any = None) -> dict[str, dict[str, str]]:
+    """``{field: {"$ref": ...}}`` to the schemas of ``cls``'s fields under ``section``."""
+    return {f.name: {"$ref": f"#/properties/{section}/properties/{f.name}"}
+            for f in dataclasses.fields(cls) if keep is None or keep(f)}
+
+
+def _variants_schema() -> dict[str, Any]:
+    """``variants:`` name -> flat overrides of model, train and task keys (and ``tasks:``)."""
+    task_refs = _refs("tasks/properties/obstacle_avoidance", TaskConfig, _task_key)
+    per_task = {
+        "type": "object", "additionalProperties": False,
+        "description": "Per-task overrides of task keys (they win over the flat ones).",
+        "properties": {t: {"type": "object", "additionalProperties": False,
+                           "properties": task_refs} for t in TASKS},
+    }
+    overrides = {**_refs("model", ModelConfig), **_refs("train", TrainConfig),
+                 **_refs("env", TaskConfig, _env_key), **task_refs, "tasks": per_task}
+    return {
+        "type": "object", "minProperties": 1,
+        "description": "Variant name -> flat overrides of model, train and task keys.",
+        "propertyNames": {"pattern": f"^{NAME}$"},
+        "additionalProperties": {"type": ["object", "null"], "additionalProperties": False,
+                                 "properties": overrides},
+    }
+
+
+def schema_from_dataclasses() -> dict[str, Any]:
+    """The JSON Schema of a study config, from the dataclasses' fields and metadata.
+
+    Every section rejects unknown keys; every key not marked ``optional`` is
+    required; variants reference the model, train, env and task key schemas.
+    """
+    sections = {
+        "results": property_schemas(StudyConfig, keep=lambda f: f.name == "results")["results"],
+        "study": object_schema(StudySection),
+        "env": object_schema(TaskConfig, keep=_env_key,
+                             description="Physics and episode settings shared by both tasks."),
+        "tasks": {"type": "object", "additionalProperties": False,
+                  "description": "Task name -> its geometry and reward (TaskConfig).",
+                  "properties": {t: _task_schema(t) for t in TASKS}},
+        "model": object_schema(ModelConfig),
+        "train": object_schema(TrainConfig),
+        "evaluate": object_schema(EvalConfig),
+        "variants": _variants_schema(),
+        "ablations": object_schema(AblationsSection),
+        "bench": object_schema(BenchConfig),
+        "report": object_schema(ReportConfig),
+    }
+    return {
+        "$schema": "https://json-schema.org/draft/2020-12/schema",
+        "title": "swarmscale study configuration",
+        "description": "Every key is documented in config/config.yaml and src/swarmscale/"
+                       "config.py. additionalProperties is false everywhere, so a misspelled "
+                       "key fails validation naming it.",
+        "type": "object", "additionalProperties": False,
+        "required": list(sections), "properties": sections,
+    }
+
+
+class _NoAliasDumper(yaml.SafeDumper):
+    """Writes repeated sub-schemas out in full (no ``&id001`` anchors)."""
+
+    def ignore_aliases(self, data: Any) -> bool:
+        return True
+
+
+def schema_yaml() -> str:
+    """:func:`schema_from_dataclasses` as the text of ``schemas/config.schema.yaml``."""
+    body = yaml.dump(schema_from_dataclasses(), Dumper=_NoAliasDumper, sort_keys=False,
+                     width=100, allow_unicode=True)
+    return SCHEMA_HEADER + body
+
+
+def write_schema(path: str | Path | None = None) -> Path:
+    """Write :func:`schema_yaml` to ``path`` (default: the packaged schema file)."""
+    path = Path(path) if path is not None else schema_path()
+    path.write_text(schema_yaml())
+    return path

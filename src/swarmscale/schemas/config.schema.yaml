@@ -1,9 +1,10 @@
-# JSON Schema (draft 2020-12) of config/config.yaml; see the comments there for each key.
-# Validated by workflow/rules/common.smk (snakemake.utils.validate) and by the CLI.
+# JSON Schema (draft 2020-12) of config/config.yaml, validated by workflow/rules/common.smk
+# (snakemake.utils.validate) and by the CLI. GENERATED from the dataclasses in
+# src/swarmscale/config.py by `make schema`; do not edit (a test compares the two).
 $schema: https://json-schema.org/draft/2020-12/schema
 title: swarmscale study configuration
-description: Every key is documented in config/config.yaml. additionalProperties is false everywhere,
-  so a misspelled key fails validation naming it.
+description: Every key is documented in config/config.yaml and src/swarmscale/config.py. additionalProperties
+  is false everywhere, so a misspelled key fails validation naming it.
 type: object
 additionalProperties: false
 required:
@@ -22,10 +23,11 @@ properties:
   results:
     type: string
     minLength: 1
-    description: directory every output of the DAG is written under
+    description: Directory every output of the DAG is written under (a profile can move it).
   study:
     type: object
     additionalProperties: false
+    description: Which tasks, seeds, variants and baselines the study runs (the ``study:`` section).
     properties:
       tasks:
         type: array
@@ -33,22 +35,25 @@ properties:
           enum:
           - go_to_position
           - obstacle_avoidance
-        minItems: 1
         uniqueItems: true
-      seeds: &id003
+        minItems: 1
+        description: Tasks in the study (the two VMAS tasks of Section 5.1).
+      seeds:
         type: array
         items:
           type: integer
           minimum: 0
-        minItems: 1
         uniqueItems: true
+        minItems: 1
+        description: Training seeds of the main variants.
       variants:
         type: array
-        items: &id004
+        items:
           type: string
           pattern: ^[A-Za-z0-9_]+$
         uniqueItems: true
         minItems: 1
+        description: 'Main variants: trained with every seed, evaluated at every N (the paper: dgql).'
       baselines:
         type: array
         items:
@@ -56,6 +61,7 @@ properties:
           - random
           - greedy
         uniqueItems: true
+        description: Non-learned policies evaluated on the same episodes.
     required:
     - tasks
     - seeds
@@ -64,26 +70,33 @@ properties:
   env:
     type: object
     additionalProperties: false
+    description: Physics and episode settings shared by both tasks.
     properties:
       max_steps:
         type: integer
         minimum: 1
+        description: 'Episode length in steps (paper: at most 100).'
       agent_radius:
         type: number
         exclusiveMinimum: 0
+        description: Agent disc radius in metres (VMAS default).
       dt:
         type: number
         exclusiveMinimum: 0
+        description: Simulation step in seconds (VMAS default).
       drag:
         type: number
         minimum: 0
         maximum: 1
+        description: Linear drag of the VMAS world (VMAS default).
       u_range:
         type: number
         exclusiveMinimum: 0
+        description: Force magnitude per axis of a discrete action (VMAS default).
       contact_margin:
         type: number
         minimum: 0
+        description: Extra distance (metres) within which two bodies count as in contact.
     required:
     - max_steps
     - agent_radius
@@ -94,76 +107,93 @@ properties:
   tasks:
     type: object
     additionalProperties: false
+    description: Task name -> its geometry and reward (TaskConfig).
     properties:
       go_to_position:
         type: object
         additionalProperties: false
-        properties: &id002
+        description: The go_to_position task (keys of TaskConfig).
+        properties:
           goal:
             type: array
-            items: &id001
+            items:
               type: number
             minItems: 2
             maxItems: 2
-            description: goal position in m
+            description: 'Goal position g in metres (paper Table 2: (0.8, 0.8) with signs dropped).'
           spawn_center:
             type: array
-            items: *id001
+            items:
+              type: number
             minItems: 2
             maxItems: 2
-            description: mean start centre in m
+            description: Mean of the swarm's start centre in metres.
           spawn_std:
             type: number
             minimum: 0
+            description: Std of the Gaussian noise added to the start centre, per episode (metres).
           spacing:
             type: number
             exclusiveMinimum: 0
+            description: Spacing of the square start grid around the centre (metres).
           obstacle_center:
             anyOf:
             - type: array
-              items: *id001
+              items:
+                type: number
               minItems: 2
               maxItems: 2
             - type: 'null'
+            description: Obstacle centre o in metres; ``None`` for a task without obstacle.
           obstacle_radius:
             type: number
             exclusiveMinimum: 0
+            description: 'Obstacle radius R in metres (paper Table 2: 0.2).'
           alpha:
             type: number
             minimum: 0
+            description: 'Weight of the obstacle penalty in Eq. (17) (paper: 2.5).'
           d_thresh:
             type: number
             minimum: 0
+            description: Penalty threshold distance d_thresh of Eq. (17), centre to centre (metres).
           reward:
             enum:
             - individual
             - shared
-            description: what an agent learns from
+            description: 'What each agent learns from: individual (its own Eq. 16/17 reward, the paper)
+              or shared (the swarm''s sum, every agent the same value: the authors'' Go-to-Position reward).'
           penalty_from:
             enum:
             - centre
             - surface
-            description: where Eq. (17)'s obstacle distance is measured from
+            description: 'Where Eq. (17)''s obstacle distance is measured from: centre (||p_i - o||, the
+              paper) or surface (||p_i - o|| - R - agent_radius, the authors'' code, with d_thresh 1.0).'
           train_spawn_std:
             anyOf:
             - type: number
               minimum: 0
             - type: 'null'
-            description: start-centre noise in training; null = spawn_std
+            description: Start-centre noise of training and validation episodes (metres); None = spawn_std.
+              The authors' Obstacle Avoidance trained from one fixed start (0) and tested with noise.
           eval_max_steps:
             anyOf:
             - type: integer
               minimum: 1
             - type: 'null'
-            description: evaluation episode length; null = env.max_steps
+            description: Length of evaluation episodes in steps; None = max_steps (the authors tested
+              Go-to-Position for 50 steps).
           obs_frame:
             enum:
             - world
             - goal
-            description: observation frame
+            description: 'Frame of an agent''s position and goal in its observation: world ([x, y, vx,
+              vy, gx, gy], the authors'' code) or goal ([x - gx, y - gy, vx, vy, 0, 0]: centred on the
+              goal, one reading of the paper''s "normalized to a local frame").'
           index_feature:
             type: boolean
-            description: append the agent index as a feature
+            description: Append the agent's index 0..N-1 as a 7th observation feature, unnormalised (the
+              authors' code; it breaks permutation invariance). The model's n_obs must then be 7.
         required:
         - goal
         - spawn_center
@@ -172,7 +202,88 @@ properties:
       obstacle_avoidance:
         type: object
         additionalProperties: false
-        properties: *id002
+        description: The obstacle_avoidance task (keys of TaskConfig).
+        properties:
+          goal:
+            type: array
+            items:
+              type: number
+            minItems: 2
+            maxItems: 2
+            description: 'Goal position g in metres (paper Table 2: (0.8, 0.8) with signs dropped).'
+          spawn_center:
+            type: array
+            items:
+              type: number
+            minItems: 2
+            maxItems: 2
+            description: Mean of the swarm's start centre in metres.
+          spawn_std:
+            type: number
+            minimum: 0
+            description: Std of the Gaussian noise added to the start centre, per episode (metres).
+          spacing:
+            type: number
+            exclusiveMinimum: 0
+            description: Spacing of the square start grid around the centre (metres).
+          obstacle_center:
+            anyOf:
+            - type: array
+              items:
+                type: number
+              minItems: 2
+              maxItems: 2
+            - type: 'null'
+            description: Obstacle centre o in metres; ``None`` for a task without obstacle.
+          obstacle_radius:
+            type: number
+            exclusiveMinimum: 0
+            description: 'Obstacle radius R in metres (paper Table 2: 0.2).'
+          alpha:
+            type: number
+            minimum: 0
+            description: 'Weight of the obstacle penalty in Eq. (17) (paper: 2.5).'
+          d_thresh:
+            type: number
+            minimum: 0
+            description: Penalty threshold distance d_thresh of Eq. (17), centre to centre (metres).
+          reward:
+            enum:
+            - individual
+            - shared
+            description: 'What each agent learns from: individual (its own Eq. 16/17 reward, the paper)
+              or shared (the swarm''s sum, every agent the same value: the authors'' Go-to-Position reward).'
+          penalty_from:
+            enum:
+            - centre
+            - surface
+            description: 'Where Eq. (17)''s obstacle distance is measured from: centre (||p_i - o||, the
+              paper) or surface (||p_i - o|| - R - agent_radius, the authors'' code, with d_thresh 1.0).'
+          train_spawn_std:
+            anyOf:
+            - type: number
+              minimum: 0
+            - type: 'null'
+            description: Start-centre noise of training and validation episodes (metres); None = spawn_std.
+              The authors' Obstacle Avoidance trained from one fixed start (0) and tested with noise.
+          eval_max_steps:
+            anyOf:
+            - type: integer
+              minimum: 1
+            - type: 'null'
+            description: Length of evaluation episodes in steps; None = max_steps (the authors tested
+              Go-to-Position for 50 steps).
+          obs_frame:
+            enum:
+            - world
+            - goal
+            description: 'Frame of an agent''s position and goal in its observation: world ([x, y, vx,
+              vy, gx, gy], the authors'' code) or goal ([x - gx, y - gy, vx, vy, 0, 0]: centred on the
+              goal, one reading of the paper''s "normalized to a local frame").'
+          index_feature:
+            type: boolean
+            description: Append the agent's index 0..N-1 as a 7th observation feature, unnormalised (the
+              authors' code; it breaks permutation invariance). The model's n_obs must then be 7.
         required:
         - goal
         - spawn_center
@@ -185,6 +296,7 @@ properties:
   model:
     type: object
     additionalProperties: false
+    description: Graph Q-network architecture and the k-NN neighbourhood it reads.
     properties:
       aggregator:
         enum:
@@ -195,49 +307,62 @@ properties:
         - max
         - sum
         - none
+        description: 'Message-passing layer: gat, gcn, sage, mean, max, sum, or none (no communication).'
       hidden:
         type: integer
         minimum: 1
+        description: 'Width d of the message-passing embeddings (paper: 32).'
       layers:
         type: integer
         minimum: 1
+        description: 'Number K of message-passing layers / communication rounds (paper: 1).'
       dropout:
         type: number
         minimum: 0
         exclusiveMaximum: 1
+        description: 'Dropout on the embedding after each message-passing layer (paper: 0.1).'
       head_hidden:
         type: integer
         minimum: 1
+        description: 'Width of each hidden layer of the MLP head (paper: 32).'
       head_layers:
         type: integer
         minimum: 0
+        description: 'Number of hidden layers of the MLP head (paper: 2, ReLU).'
       activation:
         enum:
         - relu
         - tanh
         - elu
+        description: 'Non-linearity after each message-passing layer (relu, tanh or elu; paper: unstated).'
       self_loops:
         type: boolean
+        description: 'Whether a node also attends to / aggregates its own embedding (paper: unstated).'
       k:
         type: integer
         minimum: 1
+        description: 'Neighbours per agent in the k-NN graph, recomputed every step (paper: 5).'
       train_graph:
         enum:
         - knn
         - complete
-        description: graph of training and validation
+        description: 'Graph of training and validation: knn (the paper) or complete (the authors'' code:
+          every other agent, plus one (0, 0) edge, independent of positions).'
       test_graph:
         enum:
         - knn
         - authors
-        description: graph of evaluation
+        description: 'Graph of evaluation: knn (the paper, decentralised execution of Algorithm 2) or
+          authors (k nearest including self, every edge in both directions, plus (0, 0); duplicates count).'
       n_obs:
         enum:
         - 6
         - 7
-        description: observation width; 7 with the agent-index feature (index_feature)
+        description: Observation width [x, y, vx, vy, gx, gy] (fixed by the tasks); 7 with the agent-index
+          feature (index_feature).
       n_actions:
         const: 9
+        description: Number of discrete actions (fixed by the tasks).
     required:
     - aggregator
     - hidden
@@ -248,98 +373,132 @@ properties:
     - activation
     - self_loops
     - k
+    - train_graph
+    - test_graph
     - n_obs
     - n_actions
   train:
     type: object
     additionalProperties: false
+    description: DGQL training hyperparameters (Algorithm 1, paper Table 2).
     properties:
       episodes:
         type: integer
         minimum: 1
+        description: 'Training episodes T_max (paper: 1000).'
       n_agents:
         type: integer
         minimum: 2
+        description: 'Training swarm size N_train (paper: 10).'
       n_agents_range:
         anyOf:
-        - type: 'null'
         - type: array
           items:
             type: integer
             minimum: 2
           minItems: 2
           maxItems: 2
+        - type: 'null'
+        description: 'Scale-aware training: draw N per episode batch uniformly from [lo, hi] (None = fixed).'
       num_envs:
         type: integer
         minimum: 1
+        description: Episodes collected in parallel in one VMAS batch; totals are unchanged (1 = paper).
       lr:
         type: number
         exclusiveMinimum: 0
+        description: 'Adam learning rate (paper: 1e-3).'
       buffer_capacity:
         type: integer
         minimum: 1
+        description: 'Replay capacity in whole-swarm transitions (paper: 1e6).'
       batch_size:
         type: integer
         minimum: 1
+        description: 'Transitions per gradient step (paper: 32).'
       gamma:
         type: number
         minimum: 0
         maximum: 1
+        description: 'Discount factor (paper: 0.99).'
       target_update:
         type: integer
         minimum: 1
+        description: 'Hard target-network update period, in target_update_unit (paper: 200).'
       target_update_unit:
         enum:
         - grad_steps
         - env_steps
+        description: 'What target_update counts: grad_steps (gradient steps, our reading of the paper)
+          or env_steps (environment steps of the whole run, one global counter: the authors'' code).'
       eps_start:
         type: number
         minimum: 0
         maximum: 1
+        description: 'epsilon_0 of epsilon = max(eps_min, eps_start * exp(-eps_decay * episode)) (paper:
+          1).'
       eps_min:
         type: number
         minimum: 0
         maximum: 1
+        description: 'epsilon_min (paper: 0.01).'
       eps_decay:
         type: number
         minimum: 0
+        description: 'Decay rate lambda per episode (paper: 1e-3).'
       eps_lag:
         type: integer
         minimum: 0
+        description: 'Episodes the schedule lags: episode e uses epsilon(e - eps_lag), eps_start before
+          (the authors'' code decays after each episode, so its episodes 0 and 1 both use eps_start: 1).'
       exploration:
         enum:
         - per_agent
         - joint
+        description: 'epsilon-greedy draw: per_agent (paper) or joint (one draw for the whole swarm).'
       grad_clip:
         anyOf:
-        - type: 'null'
         - type: number
           exclusiveMinimum: 0
+        - type: 'null'
+        description: Gradient-norm clipping threshold (None = off, as in the paper).
       learning_starts:
         type: integer
         minimum: 1
+        description: Transitions in the buffer before the first gradient step (= one batch).
       updates_per_step:
         type: integer
         minimum: 1
+        description: 'Gradient steps per collected environment step (paper: 1).'
       validate_every:
         type: integer
         minimum: 1
+        description: Run greedy validation every this many episodes (and after the last).
       validation_episodes:
         type: integer
         minimum: 1
+        description: Greedy validation episodes per validation round (fixed seeds).
       validation_seed:
         type: integer
         minimum: 0
+        description: Base seed of the validation episodes' start states.
       checkpoint:
         enum:
         - best
         - final
+        description: 'Weights saved as policy.pt: best (the best validation return, the paper) or final
+          (the weights after the last episode, the authors'' code).'
       backend:
         enum:
         - pyg
         - dense
+        description: 'Forward of the learning step: dense (k-NN gather form, tested equal to PyG) or pyg
+          (the PyG layers, the reference; eager only, seed by seed).'
       compile:
         type: boolean
+        description: 'Compile the learning step of every aggregator (gradient step, target and acting
+          forwards) with torch inductor: same maths, float rounding differs from eager; needs a C++ compiler.
+          With false, the same step runs eagerly.'
     required:
     - episodes
     - n_agents
@@ -350,9 +509,11 @@ properties:
     - batch_size
     - gamma
     - target_update
+    - target_update_unit
     - eps_start
     - eps_min
     - eps_decay
+    - eps_lag
     - exploration
     - grad_clip
     - learning_starts
@@ -360,40 +521,47 @@ properties:
     - validate_every
     - validation_episodes
     - validation_seed
+    - checkpoint
     - backend
     - compile
-    - target_update_unit
-    - eps_lag
-    - checkpoint
   evaluate:
     type: object
     additionalProperties: false
+    description: Zero-shot evaluation protocol.
     properties:
       n_agents:
         type: array
         items:
           type: integer
           minimum: 2
-        minItems: 1
         uniqueItems: true
+        minItems: 1
+        description: Swarm sizes to evaluate (the training size and 15..30).
       episodes:
         type: integer
         minimum: 1
+        description: Greedy episodes per (task, variant, seed, N), one VMAS batch.
       seed:
         type: integer
         minimum: 0
+        description: 'Base seed: episode e at size N of a task starts from the same state for every policy.'
       goal_radius:
         type: number
         exclusiveMinimum: 0
+        description: Radius around the goal that counts as 'arrived' (frac_in_goal), metres.
       distance_threshold:
         type: number
         exclusiveMinimum: 0
+        description: Mean goal distance that defines time_to_threshold, metres.
       record_episodes:
         type: integer
         minimum: 0
+        description: Episodes per job whose positions go to positions.parquet (the MCAP holds all).
       hit_radius:
         type: number
         exclusiveMinimum: 0
+        description: 'Centre distance to the obstacle (metres) within which an agent-step counts as a
+          hit in obstacle_hits: the authors'' count (surface distance <= 0.2 with their 0.05 m obstacle).'
     required:
     - n_agents
     - episodes
@@ -405,6 +573,7 @@ properties:
   variants:
     type: object
     minProperties: 1
+    description: Variant name -> flat overrides of model, train and task keys.
     propertyNames:
       pattern: ^[A-Za-z0-9_]+$
     additionalProperties:
@@ -431,6 +600,10 @@ properties:
           $ref: '#/properties/model/properties/self_loops'
         k:
           $ref: '#/properties/model/properties/k'
+        train_graph:
+          $ref: '#/properties/model/properties/train_graph'
+        test_graph:
+          $ref: '#/properties/model/properties/test_graph'
         n_obs:
           $ref: '#/properties/model/properties/n_obs'
         n_actions:
@@ -453,12 +626,16 @@ properties:
           $ref: '#/properties/train/properties/gamma'
         target_update:
           $ref: '#/properties/train/properties/target_update'
+        target_update_unit:
+          $ref: '#/properties/train/properties/target_update_unit'
         eps_start:
           $ref: '#/properties/train/properties/eps_start'
         eps_min:
           $ref: '#/properties/train/properties/eps_min'
         eps_decay:
           $ref: '#/properties/train/properties/eps_decay'
+        eps_lag:
+          $ref: '#/properties/train/properties/eps_lag'
         exploration:
           $ref: '#/properties/train/properties/exploration'
         grad_clip:
@@ -473,6 +650,8 @@ properties:
           $ref: '#/properties/train/properties/validation_episodes'
         validation_seed:
           $ref: '#/properties/train/properties/validation_seed'
+        checkpoint:
+          $ref: '#/properties/train/properties/checkpoint'
         backend:
           $ref: '#/properties/train/properties/backend'
         compile:
@@ -520,7 +699,7 @@ properties:
         tasks:
           type: object
           additionalProperties: false
-          description: per-task overrides of task keys
+          description: Per-task overrides of task keys (they win over the flat ones).
           properties:
             go_to_position:
               type: object
@@ -586,34 +765,35 @@ properties:
                   $ref: '#/properties/tasks/properties/obstacle_avoidance/properties/obs_frame'
                 index_feature:
                   $ref: '#/properties/tasks/properties/obstacle_avoidance/properties/index_feature'
-        train_graph:
-          $ref: '#/properties/model/properties/train_graph'
-        test_graph:
-          $ref: '#/properties/model/properties/test_graph'
-        target_update_unit:
-          $ref: '#/properties/train/properties/target_update_unit'
-        eps_lag:
-          $ref: '#/properties/train/properties/eps_lag'
-        checkpoint:
-          $ref: '#/properties/train/properties/checkpoint'
   ablations:
     type: object
     additionalProperties: false
+    description: Ablation variants' seeds and the groups compared (the ``ablations:`` section).
     properties:
-      seeds: *id003
+      seeds:
+        type: array
+        items:
+          type: integer
+          minimum: 0
+        uniqueItems: true
+        minItems: 1
+        description: Training seeds of ablation variants (main variants reuse their study seeds).
       groups:
         type: object
         additionalProperties:
           type: array
-          items: *id004
+          items:
+            type: string
+            pattern: ^[A-Za-z0-9_]+$
           uniqueItems: true
           minItems: 1
+        description: Group name -> variants compared in that group's report section.
       run:
         type: array
         items:
           type: string
         uniqueItems: true
-        description: groups to run (subset of groups)
+        description: Groups in the DAG (a subset of groups).
     required:
     - seeds
     - groups
@@ -621,96 +801,133 @@ properties:
   bench:
     type: object
     additionalProperties: false
-    description: Fig. 1 cost microbenchmarks (swarmscale.bench.cost.BenchConfig)
+    description: The cost-benchmark grid and timing protocol (the ``bench:`` config section, Fig. 1).
     properties:
       n_agents:
         type: array
         items:
           type: integer
           minimum: 2
-        minItems: 1
         uniqueItems: true
+        minItems: 1
+        description: Swarm sizes N of the n sweep.
       hidden:
         type: array
         items:
           type: integer
           minimum: 1
-        minItems: 1
         uniqueItems: true
+        minItems: 1
+        description: Widths d of the d sweep.
       k:
         type: array
         items:
           type: integer
           minimum: 1
-        minItems: 1
         uniqueItems: true
+        minItems: 1
+        description: Neighbour counts k of the k sweep.
       layers:
         type: array
         items:
           type: integer
           minimum: 1
-        minItems: 1
         uniqueItems: true
+        minItems: 1
+        description: Layer counts K of the K sweep.
       base_n_agents:
         type: integer
         minimum: 2
+        description: 'Swarm size of the d, k and K sweeps (d, k, K of the base point: the study''s model).'
       tie_head_width:
         type: boolean
+        description: 'The MLP head''s hidden width follows d (paper: both 32).'
       decentralised_n:
         type: array
         items:
           type: integer
           minimum: 2
-        minItems: 1
         uniqueItems: true
-      max_agents_timed: &id005
+        minItems: 1
+        description: Swarm sizes at which the end-to-end ``act`` (with its O(N^2) sensing) is also timed.
+      max_agents_timed:
         type: integer
         minimum: 1
-      batch_agents: *id005
-      min_run_time: &id006
+        description: Agents the single-agent ``ego`` measurement cycles over (sampled without replacement).
+      batch_agents:
+        type: integer
+        minimum: 1
+        description: Agents of one ``ego_batch`` call (sampled with replacement, so the same for every
+          N).
+      min_run_time:
         type: number
         exclusiveMinimum: 0
-      max_run_time: *id006
-      min_repeats: *id005
-      rounds: *id005
+        description: Seconds of measurement per case, round and clock (``blocked_autorange``).
+      max_run_time:
+        type: number
+        exclusiveMinimum: 0
+        description: Seconds of measurement at most per case for calls slower than ``min_run_time``.
+      min_repeats:
+        type: integer
+        minimum: 1
+        description: Calls per case, over all rounds, for calls slower than ``min_run_time`` (budget allowing).
+      rounds:
+        type: integer
+        minimum: 1
+        description: Interleaved measurement rounds over the whole grid (times are pooled).
       warmup:
         type: integer
         minimum: 0
+        description: Untimed calls per case before the first round.
       devices:
         type: array
         items:
           enum:
           - cpu
           - cuda
-        minItems: 1
         uniqueItems: true
+        minItems: 1
+        description: Devices to time; cuda is skipped when unavailable.
       seed:
         type: integer
         minimum: 0
+        description: Seed of the weights, positions, observations and agent samples.
   report:
     type: object
     additionalProperties: false
+    description: Statistics and figures of the report (the ``report:`` config section).
+    properties:
+      seed:
+        type: integer
+        minimum: 0
+        description: 'Bootstrap seed: the report is bit-identical on rerun.'
+      n_boot:
+        type: integer
+        minimum: 1
+        description: Bootstrap resamples.
+      kde_sizes:
+        type: array
+        items:
+          type: integer
+          minimum: 2
+        uniqueItems: true
+        minItems: 1
+        description: 'Swarm sizes of Fig. 6 (paper: 15, 20, 25, 29); sizes of evaluate.n_agents.'
+      trajectory_sizes:
+        type: array
+        items:
+          type: integer
+          minimum: 2
+        uniqueItems: true
+        minItems: 1
+        description: 'Swarm sizes of Fig. 7 (paper: 15, 20, 26, 29); sizes of evaluate.n_agents.'
+      claims:
+        type: string
+        minLength: 1
+        description: Path of the paper's claims as statistical tests (relative to the working directory).
     required:
     - seed
     - n_boot
     - kde_sizes
     - trajectory_sizes
     - claims
-    properties:
-      seed:
-        type: integer
-        minimum: 0
-      n_boot:
-        type: integer
-        minimum: 1
-      kde_sizes: &id007
-        type: array
-        items:
-          type: integer
-          minimum: 2
-        minItems: 1
-        uniqueItems: true
-      trajectory_sizes: *id007
-      claims:
-        type: string
-        minLength: 1
