@@ -101,7 +101,7 @@ from torch import Tensor
 
 from swarmscale.bench.cost_fit import add_fit, format_summary, full_summary
 from swarmscale.bench.timing import Case, machine_description, versions
-from swarmscale.config import ConfigError, ModelConfig
+from swarmscale.config import BenchConfig, ModelConfig
 from swarmscale.policy.graph import neighbours_to_edge_index
 from swarmscale.policy.model import GraphQNetwork
 
@@ -150,85 +150,6 @@ COLUMNS: dict[str, str] = {
     "pyg_version": "torch_geometric.__version__",
 }
 """Every column of ``results/bench/cost.parquet`` with its meaning and unit."""
-
-
-@dataclass(frozen=True)
-class BenchConfig:
-    """The cost-benchmark grid and timing protocol (the ``bench:`` config section)."""
-
-    n_agents: tuple[int, ...] = (10, 100, 1000, 10000, 100000)
-    """Swarm sizes N of the n sweep."""
-    hidden: tuple[int, ...] = (8, 16, 32, 64, 128, 256)
-    """Widths d of the d sweep."""
-    k: tuple[int, ...] = (1, 2, 4, 8, 16, 32)
-    """Neighbour counts k of the k sweep."""
-    layers: tuple[int, ...] = (1, 2, 3)
-    """Layer counts K of the K sweep."""
-    base_n_agents: int = 1000
-    """Swarm size of the d, k and K sweeps (d, k, K of the base point: the study's model)."""
-    tie_head_width: bool = True
-    """The MLP head's hidden width follows d (paper: both 32)."""
-    decentralised_n: tuple[int, ...] = (10, 100, 1000, 10000)
-    """Swarm sizes at which the end-to-end ``act`` (with its O(N^2) sensing) is also timed."""
-    max_agents_timed: int = 256
-    """Agents the single-agent ``ego`` measurement cycles over (sampled without replacement)."""
-    batch_agents: int = 4096
-    """Agents of one ``ego_batch`` call (sampled with replacement, so the same for every N)."""
-    min_run_time: float = 0.05
-    """Seconds of measurement per case, round and clock (``blocked_autorange``)."""
-    max_run_time: float = 10.0
-    """Seconds of measurement at most per case for calls slower than ``min_run_time``."""
-    min_repeats: int = 3
-    """Calls per case, over all rounds, for calls slower than ``min_run_time`` (budget allowing)."""
-    rounds: int = 5
-    """Interleaved measurement rounds over the whole grid (times are pooled)."""
-    warmup: int = 2
-    """Untimed calls per case before the first round."""
-    devices: tuple[str, ...] = ("cpu", "cuda")
-    """Devices to time; cuda is skipped when unavailable."""
-    seed: int = 0
-    """Seed of the weights, positions, observations and agent samples."""
-
-    def __post_init__(self) -> None:
-        for key in ("n_agents", "hidden", "k", "layers", "decentralised_n", "devices"):
-            value = getattr(self, key)
-            if isinstance(value, (str, int)):
-                value = (value,)
-            object.__setattr__(self, key, tuple(value))
-        for key in ("n_agents", "hidden", "k", "layers"):
-            if not getattr(self, key):
-                raise ConfigError(f"bench.{key}: the list is empty")
-        for key in ("hidden", "k", "layers"):
-            bad = [v for v in getattr(self, key) if int(v) < 1]
-            if bad:
-                raise ConfigError(f"bench.{key}: values must be >= 1, got {bad}")
-        for key in ("n_agents", "decentralised_n"):
-            bad = [v for v in getattr(self, key) if int(v) < 2]
-            if bad:
-                raise ConfigError(f"bench.{key}: swarm sizes must be >= 2, got {bad}")
-        if self.base_n_agents < 2:
-            raise ConfigError(f"bench.base_n_agents: must be >= 2, got {self.base_n_agents}")
-        for key in ("max_agents_timed", "batch_agents", "min_repeats", "rounds"):
-            if getattr(self, key) < 1:
-                raise ConfigError(f"bench.{key}: must be >= 1, got {getattr(self, key)}")
-        if self.warmup < 0:
-            raise ConfigError(f"bench.warmup: must be >= 0, got {self.warmup}")
-        for key in ("min_run_time", "max_run_time"):
-            if getattr(self, key) <= 0:
-                raise ConfigError(f"bench.{key}: must be > 0, got {getattr(self, key)}")
-        bad = [d for d in self.devices if d not in ("cpu", "cuda")]
-        if bad:
-            raise ConfigError(f"bench.devices: unknown device(s) {bad}; expected cpu or cuda")
-
-    @classmethod
-    def from_dict(cls, raw: Mapping[str, Any] | None) -> BenchConfig:
-        """Build from the ``bench:`` section, rejecting unknown keys by name."""
-        raw = dict(raw or {})
-        known = {f.name for f in dataclasses.fields(cls)}
-        unknown = sorted(set(raw) - known)
-        if unknown:
-            raise ConfigError(f"bench: unknown key(s) {unknown}; expected some of {sorted(known)}")
-        return cls(**raw)
 
 
 @dataclass(frozen=True)
