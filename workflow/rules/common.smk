@@ -1,10 +1,12 @@
-# Shared Python of the rules: config validation, wildcard constraints and
-# named target-list helpers. Logic lives in src/swarmscale; this file only
-# wires the validated config into paths.
+# Shared Python of the rules: config validation, wildcard constraints, the
+# output path patterns and named target-list helpers. Logic lives in
+# src/swarmscale; this file only wires the validated config into paths.
+# Parse time imports only torch-free modules (tests/workflow/test_parse_no_torch.py).
 
 from snakemake.utils import validate
 
 from swarmscale.config import BASELINES, ConfigError, StudyConfig, schema_path, validate_config
+from swarmscale.toolchain import check_compiler
 
 # 1. JSON Schema (snakemake's own report on errors), 2. the dataclasses. The
 # schema is the installed package's copy (workflow/schemas/ links to it), so the
@@ -14,12 +16,10 @@ try:
     STUDY: StudyConfig = validate_config(config)
 except ConfigError as err:
     raise ValueError(f"config: {err}") from None
-if config["train"]["compile"]:
-    from swarmscale.learn.inductor import check_compiler  # no torch import at parse time
-
+if STUDY.train.compile:
     check_compiler()  # a missing C++ compiler fails here, not in the first train job
 
-RESULTS = config["results"]  # every output lives under this directory (a profile can move it)
+RESULTS = STUDY.results  # every output lives under this directory (a profile can move it)
 
 wildcard_constraints:
     task="|".join(STUDY.tasks),
@@ -29,14 +29,25 @@ wildcard_constraints:
     group=r"[A-Za-z0-9_]+",
 
 
+# --- output path patterns: each written once, used by the rules' output: and the helpers.
+# Braces are Snakemake wildcards; fill some with .format(task="{task}", ...).
+
+TRAIN = RESULTS + "/train/task={task}/variant={variant}/seed={seed}"  # one training job
+EVAL = RESULTS + "/eval/task={task}/variant={variant}/seed={seed}/n={n}"  # one evaluation job
+TABLE = RESULTS + "/tables/{name}.parquet"  # one aggregated table
+FIGURE = RESULTS + "/figures/{name}"  # one figure, without its .pdf/.png suffix
+ABLATION = RESULTS + "/stats/ablation/group={group}"  # one ablation group's statistics
+ABLATION_DIR = RESULTS + "/stats/ablation"  # (ablate.smk's; ABLATION is the group pattern)
+
+
 def train_dir(task, variant, seed):
     """Directory of one training job's outputs."""
-    return f"{RESULTS}/train/task={task}/variant={variant}/seed={seed}"
+    return TRAIN.format(task=task, variant=variant, seed=seed)
 
 
 def eval_dir(task, variant, seed, n):
     """Directory of one evaluation job's outputs."""
-    return f"{RESULTS}/eval/task={task}/variant={variant}/seed={seed}/n={n}"
+    return EVAL.format(task=task, variant=variant, seed=seed, n=n)
 
 
 def train_targets(name="curve.parquet"):
@@ -46,7 +57,7 @@ def train_targets(name="curve.parquet"):
 
 def train_group_outputs(name, seeds):
     """The file `name` of every seed of a (task, variant) training job, in seed order."""
-    return [f"{RESULTS}/train/task={{task}}/variant={{variant}}/seed={s}/{name}" for s in seeds]
+    return [f"{train_dir('{task}', '{variant}', s)}/{name}" for s in seeds]
 
 
 def stacked_variants(names):
@@ -96,10 +107,7 @@ def eval_group_jobs(seeds):
 
 def eval_group_outputs(name, seeds):
     """The file `name` of every (seed, N) of a (task, variant) evaluation job."""
-    return [
-        f"{RESULTS}/eval/task={{task}}/variant={{variant}}/seed={s}/n={n}/{name}"
-        for s, n in eval_group_jobs(seeds)
-    ]
+    return [f"{eval_dir('{task}', '{variant}', s, n)}/{name}" for s, n in eval_group_jobs(seeds)]
 
 
 def eval_group_policies(wildcards, seeds):
@@ -137,21 +145,22 @@ def positions_targets():
 
 # --- ablate.smk
 
-ABLATION_DIR = f"{RESULTS}/stats/ablation"
-
-
 def ablation_targets():
     """Outputs of every enabled ablation group (empty when ablations.run is empty)."""
     out = []
     for group in STUDY.ablation_groups:
         out += [
-            f"{ABLATION_DIR}/group={group}/comparisons.parquet",
-            f"{ABLATION_DIR}/group={group}/degradation.parquet",
-            f"{ABLATION_DIR}/group={group}/summary.html",
-            f"{RESULTS}/figures/ablation_{group}.pdf",
-            f"{RESULTS}/figures/ablation_{group}.png",
+            *ablation_files(group),
+            *figure_files(f"ablation_{group}"),
         ]
     return out
+
+
+def ablation_files(group="{group}"):
+    """The statistics files of one ablation group (the wildcard pattern by default)."""
+    base = ABLATION.format(group=group)
+    return [f"{base}/{name}" for name in ("comparisons.parquet", "degradation.parquet",
+                                          "summary.html")]
 
 
 def group_variants(wildcards):
@@ -161,7 +170,7 @@ def group_variants(wildcards):
 
 # --- report.smk
 
-TABLES = {name: f"{RESULTS}/tables/{name}.parquet" for name in ("train", "eval", "positions", "bench")}
+TABLES = {name: TABLE.format(name=name) for name in ("train", "eval", "positions", "bench")}
 FIGURE_NAMES = ("fig1_cost", "fig4_training", "fig5_scaling", "fig6_kde", "fig7_trajectories",
                 "fig_zero_shot")
 # Rules that write the tables (listed in MANIFEST.tsv as their producers).
@@ -176,7 +185,7 @@ REPORT_TEXT = {
 CAPTION_FACTS = [f"{RESULTS}/report/captions/{name}.rst" for name in FIGURE_NAMES]
 SENSITIVITY_TABLE = f"{RESULTS}/stats/sensitivity.parquet"
 SENSITIVITY_RST = f"{RESULTS}/report/sensitivity.rst"
-SUMMARY_TABLE = f"{RESULTS}/tables/protocol.parquet"
+SUMMARY_TABLE = TABLE.format(name="protocol")
 SUMMARY_RST = f"{RESULTS}/report/protocol.rst"
 SUMMARY_VARIANTS = [*STUDY.variants, *STUDY.baselines]
 CLAIMS = f"{RESULTS}/stats/claims.parquet"
@@ -185,9 +194,9 @@ MANIFEST = f"{RESULTS}/MANIFEST.tsv"
 ARCHIVE = f"{RESULTS}/archive/swarmscale-artefacts.tar.gz"
 
 
-def figure_files(name):
+def figure_files(name="{name}"):
     """The PDF and PNG of one figure."""
-    return [f"{RESULTS}/figures/{name}.pdf", f"{RESULTS}/figures/{name}.png"]
+    return [f"{FIGURE.format(name=name)}.{ext}" for ext in ("pdf", "png")]
 
 
 RESOLVED_CONFIG = f"{RESULTS}/config.resolved.json"
