@@ -1,18 +1,19 @@
-# Zero-shot evaluation (paper Section 5.2, issue 4): every (task, variant) job
+# Zero-shot evaluation (paper Section 5.2): every (task, variant) job
 # runs, for every seed and N, evaluate.episodes greedy, decentralised episodes
 # and writes episodes.parquet (metrics per episode), positions.parquet (the
 # first evaluate.record_episodes episodes) and trajectories.mcap (Foxglove).
 # Baselines (random, greedy) have no checkpoint input. The aggregate rules
 # concatenate the explicit lists of job outputs into results/tables/.
 # Logic: swarmscale.evaluation.evaluate, swarmscale.aggregate; columns: docs/METRICS.md.
+# Paths: EVAL and TABLE in common.smk; resources come from the profiles.
 
 
 # One job per (task, variant) evaluates every seed at every N of
 # evaluate.n_agents and writes the per-(seed, N) files: all seeds of a size run
-# in one VMAS batch (5.8x faster than one batch per seed), and the ~5 s of
-# process start and imports per job is paid 2 x (variants) times instead of
-# 2142 times (`swarmscale bench eval` prints the figures). Main variants and
-# baselines use study.seeds, ablation variants ablations.seeds.
+# in one VMAS batch, and process start and imports are paid once per
+# (task, variant), not once per (seed, N) (`swarmscale bench eval` measures
+# both). Main variants and baselines use study.seeds, ablation variants
+# ablations.seeds.
 rule evaluate_main:
     input:
         main_policies,
@@ -29,9 +30,6 @@ rule evaluate_main:
     params:
         jobs=eval_group_jobs(STUDY.seeds),
     threads: 1
-    resources:
-        mem_mb=2000,
-        runtime=60,
     script:
         "../scripts/evaluate_group.py"
 
@@ -53,15 +51,12 @@ rule aggregate_eval:
     input:
         eval_targets("episodes.parquet"),
     output:
-        f"{RESULTS}/tables/eval.parquet",
+        TABLES["eval"],
     log:
         f"{RESULTS}/logs/aggregate/eval.log",
     params:
         table="eval",
     threads: 1
-    resources:
-        mem_mb=2000,
-        runtime=15,
     script:
         "../scripts/aggregate.py"
 
@@ -70,15 +65,12 @@ rule aggregate_train:
     input:
         train_targets("curve.parquet"),
     output:
-        f"{RESULTS}/tables/train.parquet",
+        TABLES["train"],
     log:
         f"{RESULTS}/logs/aggregate/train.log",
     params:
         table="train",
     threads: 1
-    resources:
-        mem_mb=2000,
-        runtime=15,
     script:
         "../scripts/aggregate.py"
 
@@ -87,14 +79,11 @@ rule aggregate_positions:
     input:
         positions_targets(),
     output:
-        f"{RESULTS}/tables/positions.parquet",
+        TABLES["positions"],
     log:
         f"{RESULTS}/logs/aggregate/positions.log",
     params:
         table="positions",
     threads: 1
-    resources:
-        mem_mb=4000,
-        runtime=15,
     script:
         "../scripts/aggregate.py"

@@ -7,7 +7,8 @@
 # use study.seeds, ablation variants ablations.seeds. Scale-aware variants
 # (train.n_agents_range) draw N per seed, so their seeds cannot share a VMAS
 # batch: rule train_seed runs them one job per seed.
-# Logic: swarmscale.learn.train; targets: train_targets() in common.smk.
+# Logic: swarmscale.learn.train; paths: TRAIN and train_targets() in common.smk.
+# Resources (mem_mb, runtime) come from the profiles (workflow/profiles/*).
 
 
 rule train:
@@ -23,9 +24,6 @@ rule train:
     params:
         seeds=list(STUDY.seeds),
     threads: 1
-    resources:
-        mem_mb=3000,
-        runtime=120,
     script:
         "../scripts/train.py"
 
@@ -42,8 +40,8 @@ use rule train as train_ablation with:
 
 rule train_seed:
     output:
-        policy=f"{RESULTS}/train/task={{task}}/variant={{variant}}/seed={{seed}}/policy.pt",
-        curve=f"{RESULTS}/train/task={{task}}/variant={{variant}}/seed={{seed}}/curve.parquet",
+        policy=f"{TRAIN}/policy.pt",
+        curve=f"{TRAIN}/curve.parquet",
     wildcard_constraints:
         variant=variant_pattern(per_seed_variants()),
     log:
@@ -53,8 +51,5 @@ rule train_seed:
     params:
         seeds=wildcard_seed,
     threads: 1
-    resources:
-        mem_mb=1500,
-        runtime=60,
     script:
         "../scripts/train.py"

@@ -1,9 +1,10 @@
-# Local profile: the default for `snakemake` run in the repository root.
+# Local profile: the settings of `make paper`.
 #
-#   snakemake --workflow-profile workflow/profiles/default   (or just: snakemake)
+#   snakemake --workflow-profile workflow/profiles/default
 #
-# Snakemake 9 picks up workflow/profiles/default/ automatically as the workflow
-# profile. Keys are command-line options without "--"; the command line wins.
+# Pass it explicitly: Snakemake 9 looks for profiles/default/ next to the Snakefile
+# (the repository root here), not for workflow/profiles/default/. Keys are
+# command-line options without "--"; the command line wins.
 
 # Two cores: the size of the machine the study is timed on (DESIGN.md).
 cores: 2
@@ -17,3 +18,33 @@ printshellcmds: true
 latency-wait: 10
 # Per-job logs are declared by each rule's log: directive (results/logs/...).
 show-failed-logs: true
+
+# Resources live in the profiles only (rules declare threads:). runtime in minutes,
+# mem_mb in MB; the Slurm profile sizes the same rules for a cluster. Locally they
+# only matter with --resources mem_mb=... (a cap on what runs at once). Rules not
+# named here get Snakemake's default resources.
+set-resources:
+  train: &train_job
+    # One (task, variant): every seed trained together in one process.
+    runtime: 120
+    mem_mb: 3000
+  train_ablation: *train_job
+  train_seed:
+    # Scale-aware variants: one seed per job.
+    runtime: 60
+    mem_mb: 1500
+  evaluate_main: &evaluate_job
+    # One (task, variant): every seed x every N.
+    runtime: 60
+    mem_mb: 2000
+  evaluate_ablation: *evaluate_job
+  aggregate_train: &aggregate_job
+    runtime: 15
+    mem_mb: 2000
+  aggregate_eval: *aggregate_job
+  aggregate_positions:
+    runtime: 15
+    mem_mb: 4000
+  ablation_group:
+    runtime: 15
+    mem_mb: 2000

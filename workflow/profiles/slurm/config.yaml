@@ -55,7 +55,8 @@ default-resources:
   # slurm_partition: debug
 
 # Per rule; names not in the DAG are ignored by Snakemake, so keep these in
-# step with workflow/rules/*.smk (a rule's own resources: are overridden here).
+# step with workflow/rules/*.smk (rules declare threads: only; resources live here
+# and in workflow/profiles/default).
 set-resources:
   train: &train_job
     # One (task, variant): every seed trained together in one process (8 seeds
