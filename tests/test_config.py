@@ -183,6 +183,10 @@ def test_epsilon_endpoints():
     assert t.epsilon(0) == 1.0
     assert t.epsilon(300) == pytest.approx(0.7408182, abs=1e-6)
     assert t.epsilon(10_000) == 0.01
+    authors = TrainConfig(eps_start=0.99, eps_min=0.05, eps_decay=0.01, exploration="joint")
+    assert authors.epsilon(0) == 0.99 and authors.epsilon(1000) == 0.05
+    lagged = dataclasses.replace(authors, eps_lag=1)
+    assert lagged.epsilon(0) == lagged.epsilon(1) == 0.99 and lagged.epsilon(2) < 0.99
 
 
 def test_schema_mirrors_dataclasses(schema):
