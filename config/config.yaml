@@ -1,6 +1,7 @@
 # swarmscale: the paper study (Aguzzi et al., AI 2025, 6(11):282).
 # Defaults are the paper's Table 2; every choice the paper leaves open is in
-# docs/DEVIATIONS.md. Validated by workflow/schemas/config.schema.yaml.
+# docs/DEVIATIONS.md. Every key is declared (type, bounds, meaning) by a dataclass
+# field in src/swarmscale/config.py; the JSON Schema is written from them (make schema).
 
 results: results           # directory every output of the DAG is written under
 
@@ -96,7 +97,7 @@ evaluate:                  # zero-shot evaluation (Section 5.2)
   record_episodes: 4       # episodes per job copied to positions.parquet (figures)
   hit_radius: 0.3          # obstacle_hits: centre distance in m counted as a hit (the authors' count)
 
-variants:                  # name -> flat overrides of model/train keys (docs/ABLATIONS in README)
+variants:                  # name -> flat overrides of model/train/task keys (README: Add an ablation)
   dgql: {}                 # the paper policy: Table 2 as above
   k1: {k: 1}               # neighbours per agent (Insight 5)
   k3: {k: 3}               # neighbours per agent
