@@ -21,6 +21,9 @@
 #              no adjustment across N) | any_size (Holm across N)
 #   controls   geometry: add the greedy baseline as a negative control and the paired
 #              difference variant - greedy (claims about change with N)
+#   figures    the figures that illustrate the claim (names of
+#              swarmscale.analysis.figures.registry.FIGURES); each figure's caption
+#              lists the verdicts of the claims that name it
 # The unit of every test on learned policies is the training seed (seeds x episodes
 # crossed, see swarmscale.analysis.stats.crossed_contrast); the deterministic greedy baseline
 # has only its episodes.
@@ -40,6 +43,7 @@ defaults:
 claims:
   # ---------------------------------------------------------------- (a) functional at every N
   - id: a1_functional_vs_random
+    figures: [fig5_scaling, fig_zero_shot]
     family: a_functional
     text: >-
       "DGQL policies trained on ten agents transfer functionally to larger teams
@@ -58,6 +62,7 @@ claims:
     require: all_sizes           # the claim holds only if it holds at every N
 
   - id: a2_functional_vs_start
+    figures: [fig5_scaling]
     family: a_functional
     text: >-
       "Our results show that the swarms did not collapse into complete disarray when
@@ -75,6 +80,7 @@ claims:
 
   # ---------------------------------------------------------------- (b) monotone degradation
   - id: b_distance_increases_with_n
+    figures: [fig5_scaling, fig_zero_shot]
     family: b_degradation
     text: >-
       "For the Go to Position task, terminal distance increases monotonically with
@@ -98,6 +104,7 @@ claims:
   # than their radius into it (a few agent-steps per episode). The verdict rests on the
   # contact count c1, which counts every touch; c2 is the paper's count beside it.
   - id: c1_near_zero_contacts
+    figures: [fig5_scaling]
     family: c_near_zero
     text: >-
       "In the Obstacle Avoidance task, the box plots show near-zero collisions across
@@ -115,6 +122,7 @@ claims:
     verdict_basis: true
 
   - id: c2_near_zero_paper_count
+    figures: [fig5_scaling]
     family: c_near_zero
     text: >-
       Same claim as c1 on the paper's count, pairs (i, t) with ||p_i^t - o|| <= R
@@ -132,6 +140,7 @@ claims:
 
   # ---------------------------------------------------------------- (d) acceleration beyond 2 x N_train
   - id: d_degradation_accelerates
+    figures: [fig5_scaling, fig_zero_shot]
     family: d_acceleration
     text: >-
       Insight 6: "The rate of efficiency loss accelerates once the swarm exceeds
@@ -160,6 +169,7 @@ claims:
   # tolerance] by two exact sign tests; the band's upper edge is clipped to the latest
   # onset the training length can show (last validation episode - window).
   - id: e1_learning_onset_go_to_position
+    figures: [fig4_training]
     family: e1_onset
     text: >-
       "For the Go to Position task, learning becomes evident after approximately 100
@@ -178,6 +188,7 @@ claims:
     direction: equivalent
 
   - id: e2_learning_onset_obstacle
+    figures: [fig4_training]
     family: e2_onset
     text: >-
       "whereas the Obstacle Avoidance task requires around 800 episodes to achieve
@@ -196,6 +207,7 @@ claims:
     direction: equivalent
 
   - id: e3_return_increases
+    figures: [fig4_training]
     family: e34_trends
     text: >-
       "In both tasks, a clear downward trend in the average loss and a corresponding
@@ -209,6 +221,7 @@ claims:
     direction: greater
 
   - id: e4_loss_decreases
+    figures: [fig4_training]
     family: e34_trends
     text: >-
       "In both tasks, a clear downward trend in the average loss ... [is] observed"
@@ -221,6 +234,7 @@ claims:
     direction: less
 
   - id: e5_obstacle_variability_shrinks
+    figures: [fig4_training]
     family: e5_variability
     text: >-
       "the reward for the Obstacle Avoidance task exhibits greater variability,
@@ -239,6 +253,7 @@ claims:
 
   # ---------------------------------------------------------------- (f) wider berth
   - id: f_wider_berth_to_obstacle
+    figures: [fig6_kde, fig7_trajectories]
     family: f_berth
     text: >-
       "as the swarm size increases, the spatial distribution shifts to give
@@ -259,6 +274,7 @@ claims:
   # panels show; it grows like sqrt(N) for any packing of fixed spacing, so g2 also
   # tests dispersion / sqrt(N). Both carry the greedy control.
   - id: g1_more_dispersed_raw
+    figures: [fig6_kde]
     family: g_dispersion
     text: >-
       "For the Go to Position task (top row), formations are more compact at smaller
@@ -275,6 +291,7 @@ claims:
     direction: greater
 
   - id: g2_more_dispersed_per_sqrt_n
+    figures: [fig6_kde]
     family: g_dispersion
     text: >-
       Same claim as g1 on dispersion / sqrt(N): formations looser than a fixed-spacing
@@ -290,6 +307,7 @@ claims:
 
   # ---------------------------------------------------------------- (h, i) beyond the paper
   - id: h1_dgql_vs_greedy
+    figures: [fig_zero_shot]
     family: exploratory
     text: >-
       Beyond the paper: at each N, DGQL ends closer to the goal than the greedy
@@ -306,6 +324,7 @@ claims:
     require: all_sizes
 
   - id: h2_dgql_vs_mlp
+    figures: [fig_zero_shot]
     family: exploratory
     text: >-
       Beyond the paper: at each N, DGQL (GNN) ends closer to the goal than the
@@ -324,6 +343,7 @@ claims:
     require: all_sizes
 
   - id: i_receptive_field_limits_scaling
+    figures: [fig_ablation]
     family: exploratory
     text: >-
       Insight 5: "The fixed neighborhood definition (k-nearest) and GNN receptive

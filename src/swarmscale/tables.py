@@ -63,6 +63,7 @@ __all__ = [
     "write_parquet",
     "write_text",
     "read_metadata",
+    "n_train_of",
     "provenance",
     "package_versions",
     "sha256_file",
@@ -374,6 +375,26 @@ def read_metadata(path: str | Path) -> dict[str, str]:
     return {
         k.decode(): v.decode() for k, v in raw.items() if k.decode().startswith("swarmscale.")
     }
+
+
+def n_train_of(tables: Mapping[str, pd.DataFrame | None],
+               names: Sequence[str] = ("eval", "train")) -> int:
+    """N_train of the rows: the most common ``n_train`` of the first of ``names`` that has one.
+
+    Args:
+        tables: ``{table name: rows}``.
+        names: Tables to look in, in order.
+
+    Raises:
+        ValueError: If none of them has an ``n_train`` value (pass N_train explicitly).
+
+    """
+    for name in names:
+        df = tables.get(name)
+        if df is not None and "n_train" in df.columns and df["n_train"].notna().any():
+            return int(df["n_train"].dropna().mode().iloc[0])
+    raise ValueError(f"n_train: no n_train column with values in the {', '.join(names)} "
+                     "tables; pass the training swarm size explicitly")
 
 
 # --------------------------------------------------------------------------- provenance

@@ -1,9 +1,25 @@
+"""Every figure of the registry draws from the tables, degrades on missing data, reproduces."""
+
+import subprocess
+import sys
+from pathlib import Path
+
 import numpy as np
 import pandas as pd
 import pytest
 from _synthetic import bench_table, eval_table, positions_table, train_table
 
 from swarmscale.analysis import figures
+from swarmscale.analysis.figures import _base, fig_zero_shot
+from swarmscale.analysis.figures.fig1_cost import fig1_cost, fit_cost
+from swarmscale.analysis.figures.fig4_training import fig4_training
+from swarmscale.analysis.figures.fig5_scaling import fig5_scaling_boxplots
+from swarmscale.analysis.figures.fig6_kde import fig6_kde
+from swarmscale.analysis.figures.fig7_trajectories import fig7_trajectories
+from swarmscale.analysis.figures.fig_ablation import fig_ablation
+from swarmscale.config import load_config, validate_config
+
+ROOT = Path(__file__).resolve().parents[2]
 
 
 @pytest.fixture(scope="module")
@@ -12,106 +28,135 @@ def tables():
             "positions": positions_table(steps=8), "bench": bench_table()}
 
 
+@pytest.fixture(scope="module")
+def study():
+    cfg = load_config([ROOT / "config" / "config.yaml", ROOT / "config" / "smoke.yaml"])
+    cfg["report"].update(seed=1, n_boot=20, kde_sizes=[15, 20], trajectory_sizes=[15, 26])
+    return validate_config(cfg)
+
+
 def _assert_written(paths):
     assert [p.suffix for p in paths] == [".pdf", ".png"]
     for p in paths:
         assert p.is_file() and p.stat().st_size > 1000
 
 
-@pytest.mark.parametrize("name", sorted(figures.FIGURES))
-def test_every_figure_renders(tables, tmp_path, name):
-    config = {"report": {"seed": 1, "n_boot": 20, "kde_sizes": [15, 20],
-                         "trajectory_sizes": [15, 26]},
-              "ablations": {"groups": {"neighbourhood": ["k3", "k10"]}}}
-    _assert_written(figures.render(name, tables, tmp_path / name, config))
+@pytest.mark.parametrize("name", [f.name for f in figures.FIGURES])
+def test_every_figure_renders(tables, tmp_path, study, name):
+    _assert_written(figures.render(name, tables, tmp_path / name, study))
+
+
+def test_registry_is_light_to_import():
+    """The DAG imports the registry at parse time: no matplotlib, no torch."""
+    code = ("import sys, swarmscale.analysis.figures.registry; "
+            "print(sorted(m for m in ('matplotlib', 'torch') if m in sys.modules))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True)
+    assert out.stdout.strip() == "[]"
+
+
+def test_every_figure_has_a_module_and_a_caption():
+    for fig in figures.FIGURES:
+        module = figures.module_of(fig.name)
+        assert callable(module.plot) and callable(module.facts), fig.name
+        caption = "ablation_figure" if not fig.own_rule else fig.name
+        assert (ROOT / "report" / "captions" / f"{caption}.rst").is_file(), fig.name
+    assert figures.FIGURE_NAMES == tuple(f.name for f in figures.FIGURES if f.own_rule)
+    with pytest.raises(KeyError, match="unknown"):
+        figures.figure("fig99")
+
+
+def test_style_ships_with_the_package():
+    assert _base.STYLE.is_file()
+    assert _base.STYLE.parent == Path(figures.__file__).parent
 
 
 def test_missing_sizes_and_variants_degrade(tables, tmp_path):
     rng = np.random.default_rng(0)
-    _assert_written(figures.fig6_kde(tables["positions"], tmp_path / "kde", rng,
-                                     sizes=[15, 99]))
-    _assert_written(figures.fig7_trajectories(tables["positions"], tmp_path / "traj",
-                                              sizes=[15, 99]))
+    _assert_written(fig6_kde(tables["positions"], tmp_path / "kde", rng, sizes=[15, 99]))
+    _assert_written(fig7_trajectories(tables["positions"], tmp_path / "traj", sizes=[15, 99]))
     only_gtp = tables["eval"][tables["eval"]["task"] == "go_to_position"]
-    _assert_written(figures.fig5_scaling_boxplots(only_gtp, tmp_path / "box"))
-    _assert_written(figures.fig_ablation(tables["eval"], {"g": ["absent"]}, tmp_path / "abl",
-                                         rng, n_boot=10))
+    _assert_written(fig5_scaling_boxplots(only_gtp, tmp_path / "box"))
+    _assert_written(fig_ablation(tables["eval"], {"g": ["absent"]}, tmp_path / "abl", rng,
+                                 n_boot=10))
     empty = tables["eval"].iloc[:0]
-    _assert_written(figures.fig_zero_shot(empty, tmp_path / "zs", rng, n_boot=10))
-    _assert_written(figures.fig4_training(tables["train"].iloc[:0], tmp_path / "tr", rng, 10))
-    _assert_written(figures.fig1_cost(tables["bench"].iloc[:0], tmp_path / "cost"))
+    _assert_written(fig_zero_shot.fig_zero_shot(empty, tmp_path / "zs", rng, n_boot=10))
+    _assert_written(fig_ablation(empty, {"g": ["k3"]}, tmp_path / "abl0", rng, n_boot=10))
+    _assert_written(fig4_training(tables["train"].iloc[:0], tmp_path / "tr", rng, 10))
+    _assert_written(fig1_cost(tables["bench"].iloc[:0], tmp_path / "cost"))
 
 
 def test_fit_cost_recovers_line():
-    b = figures.fit_cost(bench_table())
+    b = fit_cost(bench_table())
     cen = b[b["path"] == "centralised"].iloc[0]
     assert cen["fit_a"] == pytest.approx(2e-9, rel=1e-6)
     assert cen["fit_b"] == pytest.approx(1e-5, rel=1e-6)
     assert cen["fit_r2"] == pytest.approx(1.0)
 
 
-def test_geometry_from_config():
-    geo = figures.geometry_from_config(
-        {"tasks": {"obstacle_avoidance": {"goal": [0.5, 0.5], "obstacle_radius": 0.3}}})
+def test_geometry_is_the_study_s():
+    cfg = load_config([ROOT / "config" / "config.yaml"])
+    cfg["tasks"]["obstacle_avoidance"].update(goal=[0.5, 0.5], obstacle_radius=0.3)
+    geo = _base.geometry(validate_config(cfg))
     assert geo["obstacle_avoidance"]["goal"] == (0.5, 0.5)
     assert geo["obstacle_avoidance"]["obstacle_radius"] == 0.3
-    assert geo["obstacle_avoidance"]["obstacle_center"] == (-0.1, 0.1)
+    assert geo["obstacle_avoidance"]["obstacle_center"] == tuple(
+        cfg["tasks"]["obstacle_avoidance"]["obstacle_center"])
     assert geo["go_to_position"]["obstacle_center"] is None
+    assert geo["go_to_position"]["obstacle_radius"] is None
 
 
 def test_pdf_is_reproducible(tables, tmp_path):
-    a = figures.fig5_scaling_boxplots(tables["eval"], tmp_path / "a")
-    b = figures.fig5_scaling_boxplots(tables["eval"], tmp_path / "b")
+    a = fig5_scaling_boxplots(tables["eval"], tmp_path / "a")
+    b = fig5_scaling_boxplots(tables["eval"], tmp_path / "b")
     assert a[0].read_bytes() == b[0].read_bytes()
     assert a[1].read_bytes() == b[1].read_bytes()
 
 
-def test_unknown_figure(tmp_path):
+def test_unknown_figure(tmp_path, study):
     with pytest.raises(KeyError, match="unknown"):
-        figures.render("fig99", {}, tmp_path / "x")
-    assert isinstance(pd.DataFrame(), pd.DataFrame)
+        figures.render("fig99", {}, tmp_path / "x", study)
 
 
 def test_fig1_uses_sweep_column(tmp_path):
     b = bench_table()
     b["sweep"] = ["n"] * 4 + ["d"] * 3 + ["k"] * 3 + ["n"] * 4 + ["d"] * 3 + ["k"] * 3
-    _assert_written(figures.fig1_cost(b, tmp_path / "cost"))
+    _assert_written(fig1_cost(b, tmp_path / "cost"))
 
 
 def test_fit_cost_one_fit_per_method(tmp_path):
     b = pd.concat([bench_table().assign(method="act"),
                    bench_table().assign(method="swarm", median_s=lambda d: d["median_s"] * 3)])
-    fits = figures.fit_cost(b)
+    fits = fit_cost(b)
     assert len(fits) == 4  # 2 paths x 2 methods
     swarm = fits[(fits["method"] == "swarm") & (fits["path"] == "centralised")].iloc[0]
     assert swarm["fit_a"] == pytest.approx(6e-9, rel=1e-6)
-    _assert_written(figures.fig1_cost(b.drop(columns=["fit_a", "fit_b", "fit_r2"]),
-                                      tmp_path / "cost"))
+    _assert_written(fig1_cost(b.drop(columns=["fit_a", "fit_b", "fit_r2"]), tmp_path / "cost"))
 
 
 def _capture(monkeypatch):
     """Keep the figure a figure function draws (it is closed after saving otherwise)."""
     drawn = []
-    real = figures._save
+    real = fig_zero_shot.save
 
     def keep(fig, stem):
         drawn.append(fig)
         return real(fig, stem)
 
-    monkeypatch.setattr(figures, "_save", keep)
+    monkeypatch.setattr(fig_zero_shot, "save", keep)
     return drawn
 
 
 def test_zero_shot_draws_main_baselines_and_the_computed_packing_floor(tables, tmp_path,
-                                                                        monkeypatch):
+                                                                        monkeypatch, study):
     from swarmscale.analysis.packing import packing_floor
 
     drawn = _capture(monkeypatch)
     ev = pd.concat([tables["eval"], tables["eval"][tables["eval"]["variant"] == "dgql"]
                     .assign(variant="k3")])  # an ablation variant: not in this figure
-    config = {"env": {"agent_radius": 0.05}, "report": {"seed": 1, "n_boot": 20},
-              "study": {"variants": ["dgql"], "baselines": ["random", "greedy"]}}
-    figures.render("fig_zero_shot", {"eval": ev}, tmp_path / "zs", config)
+    assert study.variants == ("dgql",) and study.baselines == ("random", "greedy")
+    assert study.task_configs["go_to_position"].agent_radius == 0.05
+    figures.render("fig_zero_shot", {"eval": ev}, tmp_path / "zs", study)
     (fig,) = drawn
     labels = {ln.get_label(): (ax, ln) for ax in fig.axes for ln in ax.get_lines()
               if not ln.get_label().startswith("_")}
@@ -132,6 +177,6 @@ def test_zero_shot_draws_main_baselines_and_the_computed_packing_floor(tables, t
 def test_variant_colors_are_distinct_and_stable():
     names = ["dgql", "greedy", "random", "gcn", "sage", "mean", "max", "sum", "mlp", "k1", "k3",
              "k8", "layers2", "layers3"]
-    colors = figures.variant_colors(names)
+    colors = _base.variant_colors(names)
     assert len({str(c) for c in colors.values()}) == len(names)
-    assert figures.variant_colors(["k1", "dgql"])["dgql"] == colors["dgql"]
+    assert _base.variant_colors(["k1", "dgql"])["dgql"] == colors["dgql"]

@@ -1,16 +1,13 @@
-import hashlib
-import json
-import tarfile
 from pathlib import Path
 
-import pandas as pd
 import pytest
-import yaml
 from _synthetic import bench_table, eval_table, positions_table, train_table
 
-from swarmscale.analysis import claims, report
+from swarmscale.analysis import claims, figures, report
+from swarmscale.config import config_hash
 
 ROOT = Path(__file__).resolve().parents[2]
+CLAIMS_YAML = ROOT / "config" / "claims.yaml"
 pytestmark = pytest.mark.filterwarnings("ignore::PendingDeprecationWarning")
 
 
@@ -24,62 +21,6 @@ def claims_and_detail():
 @pytest.fixture(scope="module")
 def claims_df(claims_and_detail):
     return claims_and_detail[0]
-
-
-def _files(tmp_path, n=3):
-    paths = []
-    for i in range(n):
-        p = tmp_path / "results" / f"f{i}.bin"
-        p.parent.mkdir(parents=True, exist_ok=True)
-        p.write_bytes(bytes(range(i, i + 50)))
-        paths.append(p)
-    return paths
-
-
-def test_manifest_checksum_changes_with_one_byte(tmp_path):
-    paths = _files(tmp_path)
-    rules = {str(paths[0]): "figures"}
-    m1 = report.write_manifest(paths, rules, "abc123", tmp_path / "MANIFEST.tsv")
-    assert list(m1.columns) == list(report.MANIFEST_COLUMNS)
-    assert m1.loc[0, "sha256"] == hashlib.sha256(paths[0].read_bytes()).hexdigest()
-    assert m1.loc[0, "rule"] == "figures" and m1.loc[1, "rule"] == "unknown"
-    assert (m1["bytes"] == 50).all()
-    back = report.read_manifest(tmp_path / "MANIFEST.tsv")
-    pd.testing.assert_frame_equal(back, m1, check_dtype=False)
-    data = bytearray(paths[1].read_bytes())
-    data[10] ^= 0x01
-    paths[1].write_bytes(bytes(data))
-    m2 = report.write_manifest(paths, rules, "abc123", tmp_path / "MANIFEST.tsv")
-    assert m2.loc[1, "sha256"] != m1.loc[1, "sha256"]
-    assert m2.loc[0, "sha256"] == m1.loc[0, "sha256"]
-    with pytest.raises(FileNotFoundError, match="does not exist"):
-        report.write_manifest([tmp_path / "nope"], {}, "x", tmp_path / "M.tsv")
-
-
-def test_archive_is_deterministic(tmp_path, monkeypatch):
-    monkeypatch.chdir(tmp_path)
-    paths = [p.relative_to(tmp_path) for p in _files(tmp_path)]
-    report.write_manifest(paths, {}, "h", "results/MANIFEST.tsv")
-    meta = report.zenodo_metadata("h", version="0.1.0", commit="deadbeef")
-    d1 = report.build_archive("results/MANIFEST.tsv", "a1.tar.gz", meta)
-    # touching files (new mtimes) must not change the archive
-    for p in paths:
-        p.touch()
-    d2 = report.build_archive("results/MANIFEST.tsv", "a2.tar.gz", meta)
-    assert d1 == d2
-    assert Path("a1.tar.gz").read_bytes() == Path("a2.tar.gz").read_bytes()
-    with tarfile.open("a1.tar.gz") as tar:
-        names = tar.getnames()
-        assert names == sorted(names)
-        assert "swarmscale-artefacts/.zenodo.json" in names
-        assert "swarmscale-artefacts/MANIFEST.tsv" in names
-        assert all(m.mtime == report.ARCHIVE_MTIME and m.uid == 0 for m in tar.getmembers())
-        z = json.load(tar.extractfile("swarmscale-artefacts/.zenodo.json"))
-        assert z["related_identifiers"][0]["identifier"] == "10.3390/ai6110282"
-    # a file changed after the manifest: refuse
-    paths[0].write_bytes(b"changed")
-    with pytest.raises(ValueError, match="changed since the manifest"):
-        report.build_archive("results/MANIFEST.tsv", "a3.tar.gz", meta)
 
 
 def test_claims_page_has_one_folded_line_per_row(claims_and_detail, tmp_path):
@@ -120,8 +61,8 @@ def test_captions_state_counts_and_verdicts(claims_df, tmp_path):
 
     tables = {"eval": eval_table(episodes=6), "train": train_table(episodes=30),
               "positions": positions_table(steps=3), "bench": bench_table()}
-    paths = report.write_captions(tables, claims_df, tmp_path)
-    assert {p.stem for p in paths} == set(report.FIGURE_CLAIMS)
+    paths = report.write_captions(tables, claims_df, tmp_path, CLAIMS_YAML, "dgql")
+    assert [p.stem for p in paths] == [f.name for f in figures.FIGURES]
     fig5 = (tmp_path / "fig5_scaling.rst").read_text()
     assert "4 seeds" in fig5 and "6 episodes per (seed, N)" in fig5
     assert "b_distance_increases_with_n" in fig5 and "reproduced" in fig5
@@ -132,21 +73,38 @@ def test_captions_state_counts_and_verdicts(claims_df, tmp_path):
                       settings_overrides={"report_level": 2, "halt_level": 2})
 
 
+def test_figure_claims_come_from_claims_yaml():
+    ids = report.figure_claims(CLAIMS_YAML)
+    assert set(ids) == {f.name for f in figures.FIGURES}
+    assert ids["fig1_cost"] == ()
+    assert ids["fig4_training"] == (
+        "e1_learning_onset_go_to_position", "e2_learning_onset_obstacle", "e3_return_increases",
+        "e4_loss_decreases", "e5_obstacle_variability_shrinks")
+    assert ids["fig5_scaling"] == (
+        "a1_functional_vs_random", "a2_functional_vs_start", "b_distance_increases_with_n",
+        "c1_near_zero_contacts", "c2_near_zero_paper_count", "d_degradation_accelerates")
+    assert ids["fig6_kde"] == ("f_wider_berth_to_obstacle", "g1_more_dispersed_raw",
+                               "g2_more_dispersed_per_sqrt_n")
+    assert ids["fig7_trajectories"] == ("f_wider_berth_to_obstacle",)
+    assert ids["fig_zero_shot"] == ("a1_functional_vs_random", "b_distance_increases_with_n",
+                                    "d_degradation_accelerates", "h1_dgql_vs_greedy",
+                                    "h2_dgql_vs_mlp")
+    assert ids["fig_ablation"] == ("i_receptive_field_limits_scaling",)
+
+
+def test_a_claim_naming_an_unknown_figure_fails():
+    doc = {"claims": [{"id": "x", "text": "t", "tasks": ["go_to_position"], "table": "eval",
+                       "metric": "terminal_distance", "test": "trend_over_n",
+                       "direction": "greater", "figures": ["fig99"]}]}
+    with pytest.raises(ValueError, match=r"claims\[x\]\.figures: unknown figure"):
+        report.figure_claims(doc)
+
+
 def test_provenance_block(tmp_path):
     cfg = {"report": {"seed": 1, "n_boot": 10}, "model": {"k": 5}}
     text = report.provenance_rst(cfg, {"eval": "ffff"}, commit="abc")
-    assert report.config_hash(cfg) in text
+    assert config_hash(cfg) in text
     assert "numpy" in text and "``abc``" in text and "differs" in text
-    assert report.config_hash(cfg) == report.config_hash({"model": {"k": 5}, **cfg})
+    assert config_hash(cfg) == config_hash({"model": {"k": 5}, **cfg})
     out = report.write_provenance(cfg, tmp_path / "prov.rst", {"missing": tmp_path / "x.parquet"})
     assert out.read_text().startswith(":config hash:")
-
-
-def test_citation_cff_parses():
-    cff = yaml.safe_load((ROOT / "CITATION.cff").read_text())
-    assert cff["cff-version"].startswith("1.2")
-    assert cff["version"] == "0.1.0"
-    paper = cff["references"][0]
-    assert paper["doi"] == "10.3390/ai6110282"
-    assert [a["family-names"] for a in paper["authors"]] == ["Aguzzi", "Domini", "Venturini",
-                                                              "Viroli"]

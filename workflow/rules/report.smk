@@ -1,14 +1,17 @@
-# Statistics, figures, report text and citable artefacts (issue 7).
+# Statistics, figures, report text and citable artefacts.
 # Inputs: the aggregated tables results/tables/{train,eval,positions,bench}.parquet
-# (written by the aggregation rules of the other stages) and config["report"]:
-#   seed (bootstrap seed), n_boot, kde_sizes, trajectory_sizes, claims (claims.yaml path).
-# Logic: swarmscale.analysis.claims, swarmscale.analysis.figures, swarmscale.analysis.report.
+# (written by the aggregation rules of the other stages) and the study's report settings
+# (swarmscale.config.ReportConfig: bootstrap seed and size, figure sizes, claims.yaml).
+# Logic: swarmscale.analysis.claims, swarmscale.analysis.figures, swarmscale.analysis.report,
+# swarmscale.analysis.publish.
+
+from swarmscale.analysis.figures.registry import FIGURES  # names, tables, categories only
 
 rule stats_claims:
     input:
         train=TABLES["train"],
         eval=TABLES["eval"],
-        claims=config["report"]["claims"],
+        claims=STUDY.report.claims,
     output:
         claims=CLAIMS,
         detail=CLAIMS_DETAIL,
@@ -21,100 +24,36 @@ rule stats_claims:
         "../scripts/stats.py"
 
 
-rule figure_fig1_cost:
-    input:
-        bench=TABLES["bench"],
-    output:
-        pdf=report(f"{RESULTS}/figures/fig1_cost.pdf", caption="../../report/captions/fig1_cost.rst", category="Cost"),
-        png=report(f"{RESULTS}/figures/fig1_cost.png", caption="../../report/captions/fig1_cost.rst", category="Cost"),
-    log:
-        f"{RESULTS}/logs/report/fig1_cost.log",
-    params:
-        figure="fig1_cost",
-    threads: 1
-    script:
-        "../scripts/figures.py"
+# One rule per figure of the registry: a figure is one module and one caption, so
+# adding one needs no rule here. The ablation figure is drawn per group by ablation_group.
+for _fig in FIGURES:
+    if not _fig.own_rule:
+        continue
+    _caption = f"../../report/captions/{_fig.name}.rst"
+    _pdf, _png = figure_files(_fig.name)
 
-
-rule figure_fig4_training:
-    input:
-        train=TABLES["train"],
-    output:
-        pdf=report(f"{RESULTS}/figures/fig4_training.pdf", caption="../../report/captions/fig4_training.rst", category="Training"),
-        png=report(f"{RESULTS}/figures/fig4_training.png", caption="../../report/captions/fig4_training.rst", category="Training"),
-    log:
-        f"{RESULTS}/logs/report/fig4_training.log",
-    params:
-        figure="fig4_training",
-    threads: 1
-    script:
-        "../scripts/figures.py"
-
-
-rule figure_fig5_scaling:
-    input:
-        eval=TABLES["eval"],
-    output:
-        pdf=report(f"{RESULTS}/figures/fig5_scaling.pdf", caption="../../report/captions/fig5_scaling.rst", category="Zero-shot scaling"),
-        png=report(f"{RESULTS}/figures/fig5_scaling.png", caption="../../report/captions/fig5_scaling.rst", category="Zero-shot scaling"),
-    log:
-        f"{RESULTS}/logs/report/fig5_scaling.log",
-    params:
-        figure="fig5_scaling",
-    threads: 1
-    script:
-        "../scripts/figures.py"
-
-
-rule figure_fig6_kde:
-    input:
-        positions=TABLES["positions"],
-    output:
-        pdf=report(f"{RESULTS}/figures/fig6_kde.pdf", caption="../../report/captions/fig6_kde.rst", category="Zero-shot scaling"),
-        png=report(f"{RESULTS}/figures/fig6_kde.png", caption="../../report/captions/fig6_kde.rst", category="Zero-shot scaling"),
-    log:
-        f"{RESULTS}/logs/report/fig6_kde.log",
-    params:
-        figure="fig6_kde",
-    threads: 1
-    script:
-        "../scripts/figures.py"
-
-
-rule figure_fig7_trajectories:
-    input:
-        positions=TABLES["positions"],
-    output:
-        pdf=report(f"{RESULTS}/figures/fig7_trajectories.pdf", caption="../../report/captions/fig7_trajectories.rst", category="Zero-shot scaling"),
-        png=report(f"{RESULTS}/figures/fig7_trajectories.png", caption="../../report/captions/fig7_trajectories.rst", category="Zero-shot scaling"),
-    log:
-        f"{RESULTS}/logs/report/fig7_trajectories.log",
-    params:
-        figure="fig7_trajectories",
-    threads: 1
-    script:
-        "../scripts/figures.py"
-
-
-rule figure_fig_zero_shot:
-    input:
-        eval=TABLES["eval"],
-    output:
-        pdf=report(f"{RESULTS}/figures/fig_zero_shot.pdf", caption="../../report/captions/fig_zero_shot.rst", category="Zero-shot scaling"),
-        png=report(f"{RESULTS}/figures/fig_zero_shot.png", caption="../../report/captions/fig_zero_shot.rst", category="Zero-shot scaling"),
-    log:
-        f"{RESULTS}/logs/report/fig_zero_shot.log",
-    params:
-        figure="fig_zero_shot",
-    threads: 1
-    script:
-        "../scripts/figures.py"
+    rule:
+        name:
+            f"figure_{_fig.name}"
+        input:
+            **{table: TABLES[table] for table in _fig.tables},
+        output:
+            pdf=report(_pdf, caption=_caption, category=_fig.category),
+            png=report(_png, caption=_caption, category=_fig.category),
+        log:
+            f"{RESULTS}/logs/report/{_fig.name}.log",
+        params:
+            figure=_fig.name,
+        threads: 1
+        script:
+            "../scripts/figures.py"
 
 
 rule report_text:
     input:
         claims=CLAIMS,
         claims_detail=CLAIMS_DETAIL,
+        claims_yaml=config["report"]["claims"],  # which claims each figure illustrates
         **TABLES,
     output:
         **{key: path for key, path in REPORT_TEXT.items() if key != "claims_html"},
@@ -124,6 +63,7 @@ rule report_text:
         f"{RESULTS}/logs/report/report_text.log",
     params:
         figures=list(FIGURE_NAMES),
+        variant=STUDY.variants[0],  # the main variant the single-policy figures draw
     threads: 1
     script:
         "../scripts/report_text.py"

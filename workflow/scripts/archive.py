@@ -2,7 +2,8 @@
 
 import logging
 
-from swarmscale.analysis.report import build_archive, config_hash, zenodo_metadata
+from swarmscale.analysis.publish import build_archive, zenodo_metadata
+from swarmscale.config import config_hash
 
 logging.basicConfig(filename=snakemake.log[0], filemode="w", level=logging.INFO)
 digest = build_archive(snakemake.input[0], snakemake.output[0],

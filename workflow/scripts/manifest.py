@@ -2,7 +2,8 @@
 
 import logging
 
-from swarmscale.analysis.report import config_hash, write_manifest
+from swarmscale.analysis.publish import write_manifest
+from swarmscale.config import config_hash
 
 logging.basicConfig(filename=snakemake.log[0], filemode="w", level=logging.INFO)
 write_manifest(list(snakemake.input), dict(snakemake.params.rules), config_hash(snakemake.config),

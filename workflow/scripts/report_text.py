@@ -16,5 +16,6 @@ detail = pd.read_parquet(snakemake.input.claims_detail)
 write_claims_table(claims, snakemake.output.claims_rst, "rst", detail)
 write_claims_table(claims, snakemake.output.claims_md, "md", detail)
 write_claims_table(claims, snakemake.output.claims_html, "html", detail)
-write_captions(tables, claims, Path(snakemake.output.captions[0]).parent, snakemake.params.figures)
+write_captions(tables, claims, Path(snakemake.output.captions[0]).parent,
+               snakemake.input.claims_yaml, snakemake.params.variant, snakemake.params.figures)
 write_provenance(snakemake.config, snakemake.output.provenance, paths)

@@ -64,7 +64,6 @@ __all__ = [
     "hinge_result", "onset_tost", "per_seed_rho", "sd_log_ratios",
 ]
 
-DEFAULT_N_TRAIN = 10
 DEFAULT_BASELINES = ("random", "greedy")
 LEVEL = 0.95
 
@@ -155,15 +154,6 @@ def _rows(tables: Mapping[str, pd.DataFrame], claim: Mapping[str, Any], task: st
     if sub[claim["metric"]].notna().sum() == 0:
         raise NotTestedError(f"column {claim['metric']!r} is all NaN for {variant} on {task}")
     return sub
-
-
-def n_train_of(tables: Mapping[str, pd.DataFrame]) -> int:
-    """N_train from the tables' ``n_train`` column (eval, then train), else 10."""
-    for name in ("eval", "train"):
-        df = tables.get(name)
-        if df is not None and "n_train" in df.columns and df["n_train"].notna().any():
-            return int(df["n_train"].dropna().mode().iloc[0])
-    return DEFAULT_N_TRAIN
 
 
 def _select_sizes(df: pd.DataFrame, claim: Mapping[str, Any], ctx: Context) -> list[int]:
@@ -279,8 +269,23 @@ def _opposite(direction: str) -> str:
     return "greater" if direction == "less" else "less"
 
 
-def fmt(x: float, digits: int = 3) -> str:
-    """A number for the detail text: 3 significant digits, ``never`` for +inf, ``nan``."""
+def fmt(x: Any, digits: int = 3, missing: str | None = None) -> str:
+    """A number for the detail text: 3 significant digits, ``never`` for +inf, ``nan``.
+
+    Args:
+        x: The number.
+        digits: Significant digits.
+        missing: When given, the text of a non-finite value instead (the report's
+            tables leave such cells blank with ``""``); a value that is not a
+            number is then shown as it is.
+
+    """
+    if missing is not None:
+        try:
+            v = float(x)
+        except (TypeError, ValueError):
+            return str(x)
+        return missing if not np.isfinite(v) else f"{v:.{digits}g}"
     if x is None:
         return "nan"
     x = float(x)

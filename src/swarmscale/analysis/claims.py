@@ -57,8 +57,9 @@ from swarmscale.analysis.claim_tests import (
     Subject,
     fmt,
     fmt_p,
-    n_train_of,
 )
+from swarmscale.analysis.figures.registry import FIGURES
+from swarmscale.tables import n_train_of
 
 logger = logging.getLogger(__name__)
 
@@ -98,6 +99,7 @@ DETAIL_COLUMNS = [
 ]
 """Columns of ``claims_detail.parquet``: per N, per compared variant, or per sensitivity cell."""
 CONTROL_VARIANT = "greedy"
+FIGURES_BY_NAME = {f.name: f for f in FIGURES}
 
 
 # --------------------------------------------------------------------------- loading
@@ -132,7 +134,7 @@ KNOWN_KEYS = {
     "sizes", "family", "controls", "against", "alternative", "require", "threshold",
     "normalise", "verdict_basis", "knot", "knot_reason", "paper_value", "tolerance", "window",
     "threshold_fraction", "smooth", "sensitivity", "mid_window", "late_window", "variants",
-    "baselines",
+    "baselines", "figures",
 }
 
 
@@ -176,8 +178,20 @@ def normalise_claims(doc: Mapping[str, Any]) -> list[dict[str, Any]]:
         claim["alpha"] = float(claim.get("alpha", 0.05))
         claim["family"] = str(claim.get("family", cid))
         claim["text"] = " ".join(str(claim["text"]).split())
+        claim["figures"] = _check_figures(cid, claim.get("figures", []))
         out.append(claim)
     return out
+
+
+def _check_figures(cid: str, names: Any) -> list[str]:
+    """The ``figures:`` of a claim: a list of names of the figure registry."""
+    if isinstance(names, str) or not isinstance(names, list):
+        raise ValueError(f"claims[{cid}].figures: expected a list of figure names")
+    unknown = [n for n in names if n not in FIGURES_BY_NAME]
+    if unknown:
+        raise ValueError(f"claims[{cid}].figures: unknown figure(s) {unknown}; known: "
+                         f"{sorted(FIGURES_BY_NAME)}")
+    return list(names)
 
 
 def _check_claim(claim: Mapping[str, Any]) -> None:
@@ -334,7 +348,7 @@ def evaluate_claims(
             document, or the path of ``claims.yaml``.
         tables: ``{"train": df, "eval": df}`` with the swarmscale column contract;
             a missing table makes its claims "not tested".
-        n_train: Training swarm size; default from the ``n_train`` column, else 10.
+        n_train: Training swarm size; default from the tables' ``n_train`` column.
 
     Returns:
         ``(summary, detail)``: one row per (claim, task, role) with

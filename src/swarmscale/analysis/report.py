@@ -1,31 +1,23 @@
-"""Report text, provenance and citable artefacts.
+"""Report text: the claims table, the figures' caption facts, provenance.
 
 * :func:`claims_table` / :func:`write_claims_table`: the claims verdicts as an
-  RST list-table or a Markdown table.
-* :func:`figure_facts` / :func:`write_captions`: per-figure caption fragments
-  (what is plotted, how many seeds and episodes the data holds, the verdicts
-  of the claims the figure supports). The committed captions in
+  HTML page, the report's RST front page or a Markdown table.
+* :func:`caption_facts` / :func:`write_captions`: per-figure caption fragments
+  (the figure module's ``facts()``: what is plotted, how many seeds and
+  episodes the data holds; then the verdicts of the claims that name the
+  figure in ``config/claims.yaml``). The committed captions in
   ``report/captions/*.rst`` include these files.
 * :func:`provenance_rst` / :func:`write_provenance`: config hash, package
   versions (``importlib.metadata``) and the git commit.
-* :func:`write_manifest`: ``results/MANIFEST.tsv`` (path, bytes, sha256, rule,
-  config_hash) of every artefact.
-* :func:`build_archive`: a deterministic ``.tar.gz`` of the manifest's files
-  plus a ``.zenodo.json`` metadata file: sorted members, fixed mtime, uid/gid
-  0, gzip header mtime 0, so the same files give the same sha256.
+
+The manifest, archive and Zenodo metadata are :mod:`swarmscale.analysis.publish`.
 """
 
 from __future__ import annotations
 
-import csv
-import gzip
 import html
-import io
-import json
 import logging
-import os
 import platform
-import tarfile
 from collections.abc import Iterable, Mapping
 from pathlib import Path
 from typing import Any
@@ -33,74 +25,28 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from swarmscale.analysis import figures
+from swarmscale.analysis.claim_tests import fmt as fmt_number
 from swarmscale.config import config_hash
-from swarmscale.tables import PACKAGES, git_commit, package_versions, sha256_file
+from swarmscale.tables import git_commit, package_versions, write_text
 
 logger = logging.getLogger(__name__)
 
 __all__ = [
-    "MANIFEST_COLUMNS",
-    "FIGURE_CLAIMS",
-    "REPORT_PACKAGES",
-    "ARCHIVE_MTIME",
-    "sha256_file",
-    "config_hash",
+    "VERDICT_COLOURS",
     "claims_table",
     "write_claims_table",
-    "figure_facts",
+    "figure_claims",
+    "caption_facts",
     "write_captions",
-    "package_versions",
-    "git_commit",
     "provenance_rst",
     "write_provenance",
-    "write_manifest",
-    "read_manifest",
-    "zenodo_metadata",
-    "build_archive",
 ]
-
-MANIFEST_COLUMNS = ("path", "bytes", "sha256", "rule", "config_hash")
-REPORT_PACKAGES = PACKAGES
-ARCHIVE_MTIME = 315532800  # 1980-01-01T00:00:00Z, the ZIP/reproducible-builds epoch
-ARCHIVE_ROOT = "swarmscale-artefacts"
-PAPER_DOI = "10.3390/ai6110282"
-
-FIGURE_CLAIMS: dict[str, tuple[str, ...]] = {
-    "fig1_cost": (),
-    "fig4_training": ("e1_learning_onset_go_to_position", "e2_learning_onset_obstacle",
-                      "e3_return_increases", "e4_loss_decreases",
-                      "e5_obstacle_variability_shrinks"),
-    "fig5_scaling": ("a1_functional_vs_random", "a2_functional_vs_start",
-                     "b_distance_increases_with_n", "c1_near_zero_contacts",
-                     "c2_near_zero_paper_count", "d_degradation_accelerates"),
-    "fig6_kde": ("f_wider_berth_to_obstacle", "g1_more_dispersed_raw",
-                 "g2_more_dispersed_per_sqrt_n"),
-    "fig7_trajectories": ("f_wider_berth_to_obstacle",),
-    "fig_zero_shot": ("a1_functional_vs_random", "b_distance_increases_with_n",
-                      "d_degradation_accelerates", "h1_dgql_vs_greedy", "h2_dgql_vs_mlp"),
-    "fig_ablation": ("i_receptive_field_limits_scaling",),
-}
-"""Figure name -> ids of the claims (``config/claims.yaml``) it illustrates."""
-
-
-# --------------------------------------------------------------------------- small helpers
 
 
 def _fmt(x: Any, digits: int = 3) -> str:
-    try:
-        v = float(x)
-    except (TypeError, ValueError):
-        return str(x)
-    return "" if not np.isfinite(v) else f"{v:.{digits}g}"
-
-
-def _atomic_write_text(path: str | Path, text: str) -> Path:
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
-    tmp.write_text(text, encoding="utf-8")
-    os.replace(tmp, path)
-    return path
+    """A table cell: :func:`~swarmscale.analysis.claim_tests.fmt`, blank when not finite."""
+    return fmt_number(x, digits, missing="")
 
 
 # --------------------------------------------------------------------------- claims table
@@ -326,28 +272,32 @@ def write_claims_table(claims: pd.DataFrame, out_path: str | Path, fmt: str | No
     if fmt is None:
         suffix = Path(out_path).suffix
         fmt = {".md": "md", ".html": "html"}.get(suffix, "rst")
-    return _atomic_write_text(out_path, claims_table(claims, fmt, detail=detail))
+    return write_text(out_path, claims_table(claims, fmt, detail=detail))
 
 
 # --------------------------------------------------------------------------- captions
 
 
-def _count(df: pd.DataFrame | None, col: str) -> int:
-    return 0 if df is None or col not in df else int(df[col].nunique())
+def figure_claims(claims_yaml: str | Path | Mapping[str, Any]) -> dict[str, tuple[str, ...]]:
+    """Figure name -> ids of the claims that name it (``figures:`` in ``claims.yaml``).
 
+    Args:
+        claims_yaml: Path of ``claims.yaml`` or the parsed document.
 
-def _episodes_per_cell(df: pd.DataFrame, keys: list[str]) -> str:
-    if df is None or len(df) == 0:
-        return "0"
-    per = df.groupby(keys)["episode"].nunique()
-    lo, hi = int(per.min()), int(per.max())
-    return str(lo) if lo == hi else f"{lo}-{hi}"
+    Returns:
+        Every figure of :data:`~swarmscale.analysis.figures.FIGURES`, with its
+        claim ids in the file's order (empty for a figure no claim names).
 
+    """
+    from swarmscale.analysis.claims import load_claims, normalise_claims
 
-def _sizes(df: pd.DataFrame | None) -> str:
-    if df is None or "n_agents" not in df or len(df) == 0:
-        return "none"
-    return ", ".join(str(int(n)) for n in sorted(df["n_agents"].unique()))
+    loaded = (normalise_claims(claims_yaml) if isinstance(claims_yaml, Mapping)
+              else load_claims(claims_yaml))
+    out: dict[str, list[str]] = {f.name: [] for f in figures.FIGURES}
+    for claim in loaded:
+        for name in claim.get("figures", ()):
+            out[name].append(claim["id"])
+    return {name: tuple(ids) for name, ids in out.items()}
 
 
 def _verdict_lines(claims: pd.DataFrame | None, ids: Iterable[str]) -> list[str]:
@@ -373,107 +323,49 @@ def _verdict_lines(claims: pd.DataFrame | None, ids: Iterable[str]) -> list[str]
     return lines
 
 
-def figure_facts(name: str, tables: Mapping[str, pd.DataFrame | None],
-                 claims: pd.DataFrame | None = None, variant: str = "dgql") -> str:
+def caption_facts(name: str, tables: Mapping[str, pd.DataFrame | None],
+                  claims: pd.DataFrame | None, claim_ids: Iterable[str],
+                  variant: str) -> str:
     """Caption fragment (RST) for figure ``name`` with numbers read from the tables.
 
     Args:
-        name: Figure name (a key of :data:`FIGURE_CLAIMS`).
+        name: A figure of :data:`~swarmscale.analysis.figures.FIGURES`.
         tables: ``{"train"|"eval"|"positions"|"bench": DataFrame}``.
         claims: The claims table (verdicts), optional.
-        variant: The paper policy's variant name.
+        claim_ids: Ids of the claims the figure illustrates (:func:`figure_claims`).
+        variant: The main variant the single-policy figures draw.
 
     Returns:
         RST text: what is plotted, seed/episode counts, claim verdicts.
 
     """
-    def pick(key: str) -> pd.DataFrame | None:
-        df = tables.get(key)
-        if df is None or "variant" not in df:
-            return df
-        return df[df["variant"] == variant]
-
-    text: list[str] = []
-    if name == "fig1_cost":
-        b = tables.get("bench")
-        if b is None or len(b) == 0:
-            text.append("No cost benchmark rows.")
-        else:
-            fits = []
-            keys = [c for c in ("path", "method", "device") if c in b]
-            if "fit_r2" in b:
-                for key, g in b.groupby(keys):
-                    key = key if isinstance(key, tuple) else (key,)
-                    fits.append(f"{' / '.join(map(str, key))}: R^2 = {_fmt(g['fit_r2'].iloc[0])}")
-            text.append(
-                f"Median forward-pass time of {len(b)} benchmark configurations "
-                f"(N = {_sizes(b)}; d = {', '.join(map(str, sorted(b['hidden'].unique())))}; "
-                f"k = {', '.join(map(str, sorted(b['k'].unique())))}) against the fitted "
-                f"theory a K (N d^2 + E d) + b. "
-                + ("Fit: " + "; ".join(fits) + "." if fits else "")
-            )
-    elif name == "fig4_training":
-        t = pick("train")
-        if t is None or len(t) == 0:
-            text.append(f"No training rows for {variant}.")
-        for task, g in ([] if t is None else t.groupby("task")):
-            text.append(f"{task}: {_count(g, 'seed')} seeds x {_count(g, 'episode')} episodes; "
-                        "line = mean over seeds, band = 95% bootstrap CI over seeds.")
-    elif name in ("fig5_scaling", "fig_zero_shot", "fig_ablation"):
-        e = tables.get("eval") if name != "fig5_scaling" else pick("eval")
-        if e is None or len(e) == 0:
-            text.append("No evaluation rows.")
-        else:
-            for (task, v), g in e.groupby(["task", "variant"]):
-                text.append(f"{task} / {v}: {_count(g, 'seed')} seeds, N = {_sizes(g)}, "
-                            f"{_episodes_per_cell(g, ['seed', 'n_agents'])} episodes per "
-                            "(seed, N).")
-            if name == "fig5_scaling":
-                text.append("Each box: one value per seed, the seed's mean over its episodes. "
-                            "Collisions: paper count (centre distance <= R) and contact count "
-                            "(<= R + agent radius + margin).")
-            else:
-                text.append("Lines: interquartile mean over all (seed, episode) values; bands: "
-                            "95% seed-level bootstrap CI; dotted: N_train and 2 x N_train.")
-    elif name in ("fig6_kde", "fig7_trajectories"):
-        p = pick("positions")
-        if p is None or len(p) == 0:
-            text.append("No recorded positions.")
-        else:
-            for task, g in p.groupby("task"):
-                text.append(f"{task}: N = {_sizes(g)}; {_count(g, 'seed')} seeds, "
-                            f"{_episodes_per_cell(g, ['seed', 'n_agents'])} recorded episodes "
-                            f"per (seed, N), {_count(g, 'step')} steps.")
-            text.append("KDE of all recorded positions (pooled over seeds, episodes, steps and "
-                        "agents)." if name == "fig6_kde" else
-                        "One episode per N (the first recorded seed and episode).")
-    else:
-        text.append(f"Figure {name}.")
-    lines = [" ".join(t.split()) for t in text]
-    body = "\n\n".join(lines)
-    verdicts = _verdict_lines(claims, FIGURE_CLAIMS.get(name, ()))
+    body = "\n\n".join(" ".join(t.split()) for t in figures.facts(name, tables, variant))
+    verdicts = _verdict_lines(claims, claim_ids)
     return body + ("\n\n" + "\n".join(verdicts) if verdicts else "") + "\n"
 
 
 def write_captions(tables: Mapping[str, pd.DataFrame | None], claims: pd.DataFrame | None,
-                   out_dir: str | Path, names: Iterable[str] | None = None) -> list[Path]:
-    """Write ``<out_dir>/<figure>.rst`` caption fragments for every figure.
+                   out_dir: str | Path, claims_yaml: str | Path | Mapping[str, Any],
+                   variant: str, names: Iterable[str] | None = None) -> list[Path]:
+    """Write ``<out_dir>/<figure>.rst`` caption fragments.
 
     Args:
         tables: The result tables.
         claims: The claims table.
         out_dir: Output directory (e.g. ``results/report/captions``).
-        names: Figures (default: every key of :data:`FIGURE_CLAIMS`).
+        claims_yaml: ``claims.yaml`` (path or parsed), which says which claims each
+            figure illustrates.
+        variant: The main variant the single-policy figures draw.
+        names: Figures (default: every figure of the registry).
 
     Returns:
         The written paths.
 
     """
-    out = []
-    for name in names or FIGURE_CLAIMS:
-        out.append(_atomic_write_text(Path(out_dir) / f"{name}.rst",
-                                      figure_facts(name, tables, claims)))
-    return out
+    ids = figure_claims(claims_yaml)
+    return [write_text(Path(out_dir) / f"{name}.rst",
+                       caption_facts(name, tables, claims, ids[name], variant))
+            for name in (names or [f.name for f in figures.FIGURES])]
 
 
 # --------------------------------------------------------------------------- provenance
@@ -532,153 +424,4 @@ def write_provenance(config: Mapping[str, Any], out_path: str | Path,
             continue
         if b"swarmscale.config_hash" in meta:
             hashes[name] = meta[b"swarmscale.config_hash"].decode()
-    return _atomic_write_text(out_path, provenance_rst(config, hashes))
-
-
-# --------------------------------------------------------------------------- manifest
-
-
-def write_manifest(paths: Iterable[str | Path], producing_rule: Mapping[str, str],
-                   config_hash: str, out_tsv: str | Path) -> pd.DataFrame:
-    """Write ``MANIFEST.tsv`` (path, bytes, sha256, rule, config_hash), one row per file.
-
-    Args:
-        paths: Files to list (relative paths are kept as given, rows sorted by path).
-        producing_rule: ``{path: rule name}``; a path not in it gets ``"unknown"``.
-        config_hash: Config hash of the run.
-        out_tsv: Output path (``results/MANIFEST.tsv``).
-
-    Returns:
-        The manifest as a DataFrame.
-
-    Raises:
-        FileNotFoundError: If a listed file does not exist.
-
-    """
-    rules = {str(k): v for k, v in producing_rule.items()}
-    rows = []
-    for p in sorted({str(p) for p in paths}):
-        if not Path(p).is_file():
-            raise FileNotFoundError(f"manifest: listed file {p} does not exist")
-        rows.append({"path": p, "bytes": Path(p).stat().st_size, "sha256": sha256_file(p),
-                     "rule": rules.get(p, "unknown"), "config_hash": config_hash})
-    out = Path(out_tsv)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = out.with_name(f".{out.name}.tmp{os.getpid()}")
-    with open(tmp, "w", newline="", encoding="utf-8") as fh:
-        w = csv.DictWriter(fh, fieldnames=MANIFEST_COLUMNS, delimiter="\t", lineterminator="\n")
-        w.writeheader()
-        w.writerows(rows)
-    os.replace(tmp, out)
-    logger.info("wrote %s (%d files)", out, len(rows))
-    return pd.DataFrame(rows, columns=list(MANIFEST_COLUMNS))
-
-
-def read_manifest(path: str | Path) -> pd.DataFrame:
-    """Read ``MANIFEST.tsv`` back (columns :data:`MANIFEST_COLUMNS`)."""
-    df = pd.read_csv(path, sep="\t", dtype={"path": str, "sha256": str, "rule": str,
-                                             "config_hash": str})
-    missing = set(MANIFEST_COLUMNS) - set(df.columns)
-    if missing:
-        raise ValueError(f"{path}: manifest lacks columns {sorted(missing)}")
-    return df
-
-
-# --------------------------------------------------------------------------- archive
-
-
-def zenodo_metadata(config_hash: str, version: str | None = None,
-                    commit: str | None = None) -> dict[str, Any]:
-    """``.zenodo.json``-style metadata of the artefact bundle (no dates: deterministic).
-
-    Args:
-        config_hash: Config hash of the run.
-        version: swarmscale version (default: installed version).
-        commit: Git commit (default: :func:`git_commit`).
-
-    Returns:
-        A JSON-serialisable dict.
-
-    """
-    version = version or package_versions(["swarmscale"])["swarmscale"]
-    return {
-        "title": "swarmscale artefacts: regenerated results of 'Scaling Swarm Coordination "
-                 "with GNNs - How Far Can We Go?'",
-        "upload_type": "dataset",
-        "description": "Tables, statistical claim checks and figures regenerated by the "
-                       "swarmscale Snakemake workflow; every file is listed with its sha256 "
-                       "in MANIFEST.tsv.",
-        "creators": [{"name": "swarmscale developers"}],
-        "version": version,
-        "license": "MIT",
-        "keywords": ["multi-agent reinforcement learning", "graph neural networks",
-                     "swarm robotics", "zero-shot scalability", "reproducibility"],
-        "related_identifiers": [
-            {"identifier": PAPER_DOI, "relation": "isSupplementTo", "scheme": "doi",
-             "resource_type": "publication-article"},
-        ],
-        "notes": f"config hash {config_hash}; git commit {commit or git_commit()}",
-    }
-
-
-def _tarinfo(name: str, size: int) -> tarfile.TarInfo:
-    info = tarfile.TarInfo(name)
-    info.size = size
-    info.mtime = ARCHIVE_MTIME
-    info.mode = 0o644
-    info.uid = info.gid = 0
-    info.uname = info.gname = ""
-    info.type = tarfile.REGTYPE
-    return info
-
-
-def build_archive(manifest: str | Path | pd.DataFrame, out_tar_gz: str | Path,
-                  metadata: Mapping[str, Any], verify: bool = True) -> str:
-    """Bundle the manifest's files and a ``.zenodo.json`` into a deterministic tarball.
-
-    Members live under ``swarmscale-artefacts/``: each listed file at its
-    manifest path, ``MANIFEST.tsv`` (when ``manifest`` is a path) and
-    ``.zenodo.json`` (``metadata``, sorted keys). Members are sorted by name,
-    with mtime :data:`ARCHIVE_MTIME`, mode 0644, uid/gid 0 and empty owner
-    names; the gzip header has mtime 0 and no file name. The same inputs give
-    the same bytes, hence the same sha256.
-
-    Args:
-        manifest: ``MANIFEST.tsv`` path or its DataFrame.
-        out_tar_gz: Output path.
-        metadata: Zenodo-style metadata (see :func:`zenodo_metadata`).
-        verify: Check every file's size and sha256 against the manifest first.
-
-    Returns:
-        The sha256 of the written archive.
-
-    Raises:
-        ValueError: If a file no longer matches its manifest row.
-
-    """
-    df = manifest if isinstance(manifest, pd.DataFrame) else read_manifest(manifest)
-    members: dict[str, bytes | Path] = {}
-    for r in df.to_dict("records"):
-        p = Path(r["path"])
-        if verify and (p.stat().st_size != int(r["bytes"]) or sha256_file(p) != r["sha256"]):
-            raise ValueError(f"archive: {p} changed since the manifest was written")
-        members[f"{ARCHIVE_ROOT}/{Path(r['path']).as_posix().lstrip('/')}"] = p
-    if not isinstance(manifest, pd.DataFrame):
-        members[f"{ARCHIVE_ROOT}/MANIFEST.tsv"] = Path(manifest)
-    members[f"{ARCHIVE_ROOT}/.zenodo.json"] = (
-        json.dumps(dict(metadata), sort_keys=True, indent=2, ensure_ascii=False) + "\n"
-    ).encode()
-    out = Path(out_tar_gz)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = out.with_name(f".{out.name}.tmp{os.getpid()}")
-    with open(tmp, "wb") as raw:
-        with gzip.GzipFile(filename="", mode="wb", fileobj=raw, mtime=0, compresslevel=9) as gz:
-            with tarfile.open(fileobj=gz, mode="w", format=tarfile.PAX_FORMAT) as tar:
-                for name in sorted(members):
-                    src = members[name]
-                    data = src if isinstance(src, bytes) else Path(src).read_bytes()
-                    tar.addfile(_tarinfo(name, len(data)), io.BytesIO(data))
-    os.replace(tmp, out)
-    digest = sha256_file(out)
-    logger.info("wrote %s (%d members, sha256 %s)", out, len(members), digest)
-    return digest
+    return write_text(out_path, provenance_rst(config, hashes))
