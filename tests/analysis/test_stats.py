@@ -164,13 +164,21 @@ def test_holm_known_values():
     assert rej.tolist() == [True, False, True]
 
 
+def holm_statsmodels(p_values, alpha=0.05):
+    """The oracle: statsmodels' ``multipletests(method="holm")`` itself."""
+    from statsmodels.stats.multitest import multipletests
+
+    reject, padj, _, _ = multipletests(np.asarray(p_values, float), alpha=alpha, method="holm")
+    return padj, reject
+
+
 def test_holm_matches_statsmodels():
     rng = np.random.default_rng(11)
     for m in (1, 2, 5, 17):
         p = rng.uniform(0, 0.1, size=m)
         p[0] = p[-1]  # a tie
         ours, rej = stats.holm(p)
-        ref, ref_rej = stats.holm_statsmodels(p)
+        ref, ref_rej = holm_statsmodels(p)
         np.testing.assert_allclose(ours, ref, rtol=0, atol=1e-15)
         assert rej.tolist() == ref_rej.tolist()
 

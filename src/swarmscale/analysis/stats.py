@@ -33,7 +33,6 @@ from dataclasses import dataclass, field
 import numpy as np
 import pandas as pd
 import scipy.stats
-from statsmodels.stats.multitest import multipletests
 
 logger = logging.getLogger(__name__)
 
@@ -51,7 +50,6 @@ __all__ = [
     "sign_test_seeds_needed",
     "median_ci_exact",
     "holm",
-    "holm_statsmodels",
     "a12",
     "iqm",
     "iqm_bootstrap_ci",
@@ -516,21 +514,6 @@ def holm(p_values: np.ndarray, alpha: float = 0.05) -> tuple[np.ndarray, np.ndar
         adj[order] = np.minimum(stepped, 1.0)
         reject[order] = adj[order] <= alpha
     return adj, reject
-
-
-def holm_statsmodels(p_values: np.ndarray, alpha: float = 0.05) -> tuple[np.ndarray, np.ndarray]:
-    """p_values: array (m,) of finite values; ``multipletests(method="holm")`` itself.
-
-    Args:
-        p_values: Raw p-values.
-        alpha: Family-wise error rate.
-
-    Returns:
-        ``(p_adjusted, reject)``.
-    """
-    reject, padj, _, _ = multipletests(_check_1d(p_values, "p_values"), alpha=alpha,
-                                       method="holm")
-    return padj, reject
 
 
 # --------------------------------------------------------------------------- effect sizes
