@@ -1,23 +1,24 @@
-# Ablations (issue 6): one report section per enabled group of ablations.groups.
+# Ablations: one report section per enabled group of ablations.groups.
 # Variants are config only (variants: name -> overrides); the train and evaluate
 # rules handle any variant generically, so a group just names variants to compare.
 # Logic: swarmscale.analysis.ablation (statistics), swarmscale.analysis.figures.fig_ablation.
+# Resources: workflow/profiles (a group's statistics and figure fit in a small job).
 
 rule ablation_group:
     input:
-        eval=f"{RESULTS}/tables/eval.parquet",
+        eval=TABLES["eval"],
     output:
-        comparisons=f"{ABLATION_DIR}/group={{group}}/comparisons.parquet",
-        degradation=f"{ABLATION_DIR}/group={{group}}/degradation.parquet",
+        comparisons=f"{ABLATION}/comparisons.parquet",
+        degradation=f"{ABLATION}/degradation.parquet",
         summary=report(
-            f"{ABLATION_DIR}/group={{group}}/summary.html",
+            f"{ABLATION}/summary.html",
             caption="../../report/captions/ablation_summary.rst",
             category="Ablations",
             subcategory="{group}",
         ),
-        pdf=f"{RESULTS}/figures/ablation_{{group}}.pdf",
+        pdf=figure_files("ablation_{group}")[0],
         png=report(
-            f"{RESULTS}/figures/ablation_{{group}}.png",
+            figure_files("ablation_{group}")[1],
             caption="../../report/captions/ablation_figure.rst",
             category="Ablations",
             subcategory="{group}",
@@ -28,13 +29,11 @@ rule ablation_group:
         f"{RESULTS}/benchmarks/ablation/{{group}}.tsv"
     params:
         variants=group_variants,
+        reference=STUDY.variants[0],  # the paper policy every ablation is compared with
         n_train=STUDY.train.n_agents,
-        seed=config["report"]["seed"],
-        n_boot=config["report"]["n_boot"],
+        seed=STUDY.report.seed,
+        n_boot=STUDY.report.n_boot,
     threads: 1
-    resources:
-        mem_mb=2000,
-        runtime=15,
     script:
         "../scripts/ablation.py"
 
@@ -46,7 +45,7 @@ rule verdict_sensitivity:
     input:
         train=TABLES["train"],
         eval=TABLES["eval"],
-        claims=config["report"]["claims"],
+        claims=STUDY.report.claims,
     output:
         table=SENSITIVITY_TABLE,
         rst=SENSITIVITY_RST,

@@ -94,7 +94,8 @@ def verdict_sensitivity(
     """One row per (group, variant, paper claim, task): the verdict with and without the choice.
 
     Args:
-        claims: The claims (:func:`swarmscale.analysis.claims.load_claims`) or the path of claims.yaml.
+        claims: The claims (:func:`swarmscale.analysis.claims.load_claims`) or the path of
+            claims.yaml.
         tables: ``{"train": df, "eval": df}`` of the whole run.
         groups: Ablation group -> its variants (the reference is skipped).
         reference: The variant the claims test (the paper policy).
