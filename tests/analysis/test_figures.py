@@ -180,3 +180,29 @@ def test_variant_colors_are_distinct_and_stable():
     colors = _base.variant_colors(names)
     assert len({str(c) for c in colors.values()}) == len(names)
     assert _base.variant_colors(["k1", "dgql"])["dgql"] == colors["dgql"]
+
+
+def test_a_figure_module_with_a_declaration_is_discovered(tmp_path):
+    """Adding a figure is one module (plus its caption): the registry finds it by itself."""
+    from swarmscale.analysis.figures.registry import discover
+    (tmp_path / "fig9_new.py").write_text(
+        'import matplotlib  # never imported by discover\n'
+        'FIGURE = {"tables": ("eval", "train"), "category": "New", "order": 5}\n')
+    (tmp_path / "fig8_late.py").write_text('FIGURE = {"tables": ("eval",), "category": "New", '
+                                          '"order": 99, "own_rule": False}\n')
+    (tmp_path / "_helpers.py").write_text('FIGURE = {"tables": (), "category": "x", "order": 0}\n')
+    (tmp_path / "not_a_figure.py").write_text("X = 1\n")
+    found = discover(tmp_path)
+    assert [(f.name, f.tables, f.category, f.own_rule) for f in found] == [
+        ("fig9_new", ("eval", "train"), "New", True), ("fig8_late", ("eval",), "New", False)]
+
+
+def test_a_bad_figure_declaration_names_the_module(tmp_path):
+    from swarmscale.analysis.figures.registry import discover
+    (tmp_path / "fig_bad.py").write_text('FIGURE = {"tables": ("eval",), "order": 1}\n')
+    with pytest.raises(ValueError, match=r"fig_bad.py: FIGURE needs .*missing \['category'\]"):
+        discover(tmp_path)
+    (tmp_path / "fig_bad.py").write_text('FIGURE = {"tables": ("eval",), "category": NAME, '
+                                        '"order": 1}\n')
+    with pytest.raises(ValueError, match="fig_bad.py: FIGURE must be a literal"):
+        discover(tmp_path)

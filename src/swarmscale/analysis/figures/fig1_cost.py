@@ -13,6 +13,10 @@ import pandas as pd
 from swarmscale.analysis.claim_tests import fmt
 from swarmscale.analysis.figures._base import empty, note, save, sizes_text, style
 
+FIGURE = {"tables": ("bench",), "category": "Cost", "order": 10}
+"""Registry entry (read from the source by :mod:`.registry`, no import): input tables, report
+category, position in the report."""
+
 __all__ = ["SWEEP_CODES", "fit_cost", "fig1_cost", "plot", "facts"]
 
 SWEEPS = (("n_agents", "swarm size N"), ("hidden", "hidden width d"), ("k", "neighbours k"))

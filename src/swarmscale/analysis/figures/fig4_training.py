@@ -24,6 +24,10 @@ from swarmscale.analysis.figures._base import (
     tasks_of,
 )
 
+FIGURE = {"tables": ("train",), "category": "Training", "order": 20}
+"""Registry entry (read from the source by :mod:`.registry`, no import): input tables, report
+category, position in the report."""
+
 __all__ = ["fig4_training", "plot", "facts"]
 
 

@@ -24,6 +24,10 @@ from swarmscale.analysis.figures._base import (
 )
 from swarmscale.analysis.figures.fig_zero_shot import eval_facts
 
+FIGURE = {"tables": ("eval",), "category": "Zero-shot scaling", "order": 30}
+"""Registry entry (read from the source by :mod:`.registry`, no import): input tables, report
+category, position in the report."""
+
 __all__ = ["fig5_scaling_boxplots", "plot", "facts"]
 
 

@@ -27,6 +27,10 @@ from swarmscale.analysis.figures._base import (
     tasks_of,
 )
 
+FIGURE = {"tables": ("positions",), "category": "Zero-shot scaling", "order": 40}
+"""Registry entry (read from the source by :mod:`.registry`, no import): input tables, report
+category, position in the report."""
+
 __all__ = ["fig6_kde", "plot", "facts", "positions_facts"]
 
 

@@ -22,6 +22,10 @@ from swarmscale.analysis.figures._base import (
 )
 from swarmscale.analysis.figures.fig6_kde import positions_facts
 
+FIGURE = {"tables": ("positions",), "category": "Zero-shot scaling", "order": 50}
+"""Registry entry (read from the source by :mod:`.registry`, no import): input tables, report
+category, position in the report."""
+
 __all__ = ["fig7_trajectories", "plot", "facts"]
 
 

@@ -24,6 +24,10 @@ from swarmscale.analysis.figures._base import (
 from swarmscale.analysis.figures.fig_zero_shot import CURVES, eval_facts, zero_shot_panels
 from swarmscale.tables import n_train_of
 
+FIGURE = {"tables": ("eval",), "category": "Ablations", "order": 70, "own_rule": False}
+"""Registry entry (read from the source by :mod:`.registry`, no import): input tables, report
+category, position in the report."""
+
 __all__ = ["fig_ablation", "plot", "facts"]
 
 

@@ -32,6 +32,10 @@ from swarmscale.analysis.figures._base import (
 )
 from swarmscale.tables import n_train_of
 
+FIGURE = {"tables": ("eval",), "category": "Zero-shot scaling", "order": 60}
+"""Registry entry (read from the source by :mod:`.registry`, no import): input tables, report
+category, position in the report."""
+
 __all__ = ["fig_zero_shot", "zero_shot_panels", "eval_facts", "plot", "facts"]
 
 

@@ -6,19 +6,23 @@ outputs), so it imports neither matplotlib nor torch; the drawing code of a
 figure lives in its own module, :mod:`swarmscale.analysis.figures.<module>`,
 imported only when the figure is drawn or captioned.
 
-Adding a figure: one module beside this one with ``plot()`` and ``facts()``
-(see :mod:`swarmscale.analysis.figures`), one :class:`Figure` entry here, one
-caption ``report/captions/<name>.rst``, and ``figures: [<name>]`` on the
-claims it illustrates in ``config/claims.yaml``.
+Adding a figure: one module beside this one with a ``FIGURE`` declaration,
+``plot()`` and ``facts()`` (see :mod:`swarmscale.analysis.figures`), and one
+caption ``report/captions/<name>.rst``; :func:`discover` finds the module. The
+claims it illustrates may name it (``figures: [<name>]`` in
+``config/claims.yaml``).
 """
 
 from __future__ import annotations
 
+import ast
 import importlib
 from dataclasses import dataclass
+from pathlib import Path
 from types import ModuleType
+from typing import Any
 
-__all__ = ["Figure", "FIGURES", "FIGURE_NAMES", "figure", "module_of"]
+__all__ = ["Figure", "FIGURES", "discover", "FIGURE_NAMES", "figure", "module_of"]
 
 
 @dataclass(frozen=True)
@@ -45,15 +49,47 @@ class Figure:
     own_rule: bool = True
 
 
-FIGURES: tuple[Figure, ...] = (
-    Figure("fig1_cost", ("bench",), "Cost", "fig1_cost"),
-    Figure("fig4_training", ("train",), "Training", "fig4_training"),
-    Figure("fig5_scaling", ("eval",), "Zero-shot scaling", "fig5_scaling"),
-    Figure("fig6_kde", ("positions",), "Zero-shot scaling", "fig6_kde"),
-    Figure("fig7_trajectories", ("positions",), "Zero-shot scaling", "fig7_trajectories"),
-    Figure("fig_zero_shot", ("eval",), "Zero-shot scaling", "fig_zero_shot"),
-    Figure("fig_ablation", ("eval",), "Ablations", "fig_ablation", own_rule=False),
-)
+def _declared(path: Path) -> dict[str, Any] | None:
+    """The ``FIGURE = {...}`` literal of a figure module, read with :mod:`ast` (no import)."""
+    for node in ast.parse(path.read_text(), filename=str(path)).body:
+        if (isinstance(node, ast.Assign) and len(node.targets) == 1
+                and isinstance(node.targets[0], ast.Name) and node.targets[0].id == "FIGURE"):
+            try:
+                return ast.literal_eval(node.value)
+            except ValueError as err:
+                raise ValueError(f"{path.name}: FIGURE must be a literal dict ({err})") from None
+    return None
+
+
+def discover(directory: Path = Path(__file__).parent) -> tuple[Figure, ...]:
+    """Every figure module of ``directory``, in report order.
+
+    A module is a figure when it declares ``FIGURE = {"tables": (...), "category": ...,
+    "order": ...}`` (optionally ``"own_rule": False``) at its top level; its name is the
+    module name. Reading the literal from the source keeps this light enough for DAG
+    parsing: no figure module (and so no matplotlib) is imported.
+
+    Raises:
+        ValueError: A ``FIGURE`` declaration is not a literal or misses a key.
+    """
+    found = []
+    for path in sorted(directory.glob("*.py")):
+        if path.name.startswith("_") or path.stem == "registry":
+            continue
+        spec = _declared(path)
+        if spec is None:
+            continue
+        missing = {"tables", "category", "order"} - set(spec)
+        extra = set(spec) - {"tables", "category", "order", "own_rule"}
+        if missing or extra:
+            raise ValueError(f"{path.name}: FIGURE needs tables, category, order (and may have "
+                             f"own_rule); missing {sorted(missing)}, unknown {sorted(extra)}")
+        found.append((spec["order"], Figure(path.stem, tuple(spec["tables"]), spec["category"],
+                                            path.stem, bool(spec.get("own_rule", True)))))
+    return tuple(fig for _, fig in sorted(found, key=lambda item: (item[0], item[1].name)))
+
+
+FIGURES: tuple[Figure, ...] = discover()
 """Every figure, in report order."""
 
 FIGURE_NAMES: tuple[str, ...] = tuple(f.name for f in FIGURES if f.own_rule)
