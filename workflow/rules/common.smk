@@ -5,6 +5,7 @@
 
 from snakemake.utils import validate
 
+from swarmscale.analysis.figures.registry import FIGURE_NAMES
 from swarmscale.config import BASELINES, ConfigError, StudyConfig, schema_path, validate_config
 from swarmscale.toolchain import check_compiler
 
@@ -171,8 +172,6 @@ def group_variants(wildcards):
 # --- report.smk
 
 TABLES = {name: TABLE.format(name=name) for name in ("train", "eval", "positions", "bench")}
-FIGURE_NAMES = ("fig1_cost", "fig4_training", "fig5_scaling", "fig6_kde", "fig7_trajectories",
-                "fig_zero_shot")
 # Rules that write the tables (listed in MANIFEST.tsv as their producers).
 TABLE_RULES = {"train": "aggregate_train", "eval": "aggregate_eval",
                "positions": "aggregate_positions", "bench": "aggregate_bench"}
