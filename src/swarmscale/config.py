@@ -504,8 +504,8 @@ class StudyConfig:
     results: str = setting("results", min_length=1)
     """Directory every output of the DAG is written under (a profile can move it)."""
     # Deprecated: read the typed fields above (bench, report, results) instead. Kept only
-    # while swarmscale.bench.cost, swarmscale.analysis.figures (a fallback),
-    # workflow/rules/bench.smk and tests/evaluation/test_evaluate.py still read it;
+    # while swarmscale.bench.cost, workflow/rules/bench.smk and
+    # tests/evaluation/test_evaluate.py still read it;
     # remove it with their last use.
     raw: dict[str, Any] = field(repr=False, compare=False, default_factory=dict)
     """The validated config dict (deprecated; use the typed fields)."""
