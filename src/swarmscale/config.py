@@ -503,12 +503,6 @@ class StudyConfig:
     """Statistics and figure settings of the report."""
     results: str = setting("results", min_length=1)
     """Directory every output of the DAG is written under (a profile can move it)."""
-    # Deprecated: read the typed fields above (bench, report, results) instead. Kept only
-    # while swarmscale.bench.cost, workflow/rules/bench.smk and
-    # tests/evaluation/test_evaluate.py still read it;
-    # remove it with their last use.
-    raw: dict[str, Any] = field(repr=False, compare=False, default_factory=dict)
-    """The validated config dict (deprecated; use the typed fields)."""
 
     @classmethod
     def from_dict(cls, cfg: Mapping[str, Any]) -> StudyConfig:
@@ -553,7 +547,6 @@ class StudyConfig:
             bench=BenchConfig.from_dict(cfg.get("bench")),
             report=ReportConfig.from_dict(cfg.get("report")),
             results=str(cfg.get("results", "results")),
-            raw=copy.deepcopy(dict(cfg)),
         )
         for name in overrides:  # resolve every variant once so bad overrides fail now
             self.resolve(name)

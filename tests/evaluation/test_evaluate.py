@@ -213,11 +213,11 @@ def test_job_paths_are_the_dag_file_names(study, tmp_path):
     assert names == ["episodes.parquet", "positions.parquet", "trajectories.mcap"]
 
 
-def test_evaluation_episode_length_and_variant_task(study, tmp_path):
+def test_evaluation_episode_length_and_variant_task(study, tmp_path, paper_config):
     """eval_max_steps shortens test episodes; a variant is evaluated in its own task."""
-    import copy
-
-    cfg = copy.deepcopy(study.raw)
+    cfg = paper_config()
+    cfg["env"]["max_steps"] = STEPS
+    cfg["evaluate"].update(episodes=EPISODES, record_episodes=RECORD)
     cfg["tasks"]["go_to_position"]["eval_max_steps"] = 2
     short = validate_config(cfg)
     df = run_eval(short, tmp_path / "short", variant="greedy", task="go_to_position")
@@ -226,7 +226,7 @@ def test_evaluation_episode_length_and_variant_task(study, tmp_path):
     full = run_eval(study, tmp_path / "full", variant="greedy", task="go_to_position")
     assert (df.first_step_distance == full.first_step_distance).all()
     assert not (df.terminal_distance == full.terminal_distance).all()
-    cfg = copy.deepcopy(study.raw)
+    cfg = paper_config()
     cfg["variants"]["small_obstacle"] = {"obstacle_radius": 0.05}
     assert validate_config(cfg).task_config("obstacle_avoidance",
                                             "small_obstacle").obstacle_radius == 0.05

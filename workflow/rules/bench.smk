@@ -5,6 +5,9 @@
 # swarmscale.bench.cost_fit (fits), swarmscale.aggregate.aggregate_bench (table).
 
 
+from dataclasses import asdict
+
+
 rule bench_cost:
     output:
         f"{RESULTS}/bench/cost.parquet",
@@ -13,7 +16,7 @@ rule bench_cost:
     benchmark:
         f"{RESULTS}/benchmarks/bench/cost.tsv"
     params:
-        bench=STUDY.raw.get("bench", {}),
+        bench=asdict(STUDY.bench),  # not read by the script (it reads the typed study): a rerun trigger
     threads: 1
     script:
         "../scripts/bench_cost.py"

@@ -554,7 +554,7 @@ def command(args: argparse.Namespace) -> int:
 
     cfg = load_config(args.configfile)
     study = validate_config(cfg)
-    raw = dict(study.raw.get("bench") or {})
+    raw = dataclasses.asdict(study.bench)
     if args.quick:
         raw.update(quick_overrides())
     if args.device:
