@@ -206,3 +206,27 @@ def test_a_bad_figure_declaration_names_the_module(tmp_path):
                                         '"order": 1}\n')
     with pytest.raises(ValueError, match="fig_bad.py: FIGURE must be a literal"):
         discover(tmp_path)
+
+
+def test_the_readme_figure_recipe_is_found_and_draws(tables, tmp_path, study):
+    """The README's figure recipe, as written there, is one complete figure module."""
+    import importlib.util
+    import re
+
+    from swarmscale.analysis.figures import _base
+    from swarmscale.analysis.figures.registry import discover
+
+    readme = (ROOT / "README.md").read_text()
+    code = re.search(r'```python\n("""Figure 8.*?)```', readme, re.S)
+    assert code, "README: the figure recipe's code block is missing"
+    path = tmp_path / "fig8_recipe.py"
+    path.write_text(code.group(1))
+    (found,) = discover(tmp_path)
+    assert (found.name, found.tables, found.category) == ("fig8_recipe", ("eval",),
+                                                          "Zero-shot scaling")
+    spec = importlib.util.spec_from_file_location("fig8_recipe", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    settings = _base.Settings.from_study(study, np.random.default_rng(0))
+    _assert_written(module.plot(tables, tmp_path / "fig8", settings))
+    assert module.facts(tables, "dgql")
