@@ -1,6 +1,7 @@
 # swarmscale: the two commands of the README, and a few helpers.
 #   make paper   regenerate the paper (creates .venv from environment.lock when missing)
 #   make test    run the test suite (same setup)
+#   make test-fast  unit tests only, the inner loop
 #   make schema  rewrite the config JSON Schema from the config dataclasses
 SHELL := /bin/bash
 PYTHON ?= python3.11
@@ -9,7 +10,7 @@ BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed-from-lock
 CORES ?= 2
 
-.PHONY: paper test smoke lint lock bench clean-results venv test-slurm test-slurm-quick schema
+.PHONY: paper test test-fast rulegraph smoke lint lock bench clean-results venv test-slurm test-slurm-quick schema
 
 venv: $(STAMP)
 
@@ -30,9 +31,17 @@ paper: $(STAMP)
 test: $(STAMP)
 	$(BIN)/python -m pytest -q
 
+# The inner loop: unit tests only (no DAG runs, no long compiles).
+test-fast: $(STAMP)
+	$(BIN)/python -m pytest -q -m "not e2e and not slow"
+
 smoke: $(STAMP)
 	$(BIN)/snakemake --cores $(CORES) --configfile config/smoke.yaml --directory . 
 	$(BIN)/snakemake --cores $(CORES) --configfile config/smoke.yaml --report results/report.html
+
+# The README's rule graph (Mermaid), redrawn from the Snakefile.
+rulegraph: $(STAMP)
+	@$(BIN)/snakemake --rulegraph mermaid-js --cores 1 | grep -v -e '^ *style ' -e '^---' -e '^title'
 
 lint: $(STAMP)
 	$(BIN)/ruff check .

@@ -1,4 +1,4 @@
-"""Kill-and-resume of the smoke DAG on the local executor (issue 8).
+"""Kill-and-resume of the smoke DAG on the local executor.
 
 A Snakemake run killed with SIGKILL in the middle of a ``train`` job (what a
 crashed node, an OOM kill or a pre-empted CI runner does) must leave nothing
