@@ -17,10 +17,17 @@ logging.basicConfig(
     format="%(asctime)s %(name)s %(levelname)s %(message)s",
 )
 w, out = snakemake.wildcards, snakemake.output
+
+
+def as_list(paths):
+    """Output paths as a list: train_seed's named outputs are single strings."""
+    return [paths] if isinstance(paths, str) else list(paths)
+
+
 try:
     study = validate_config(snakemake.config)
     runs = [study.run(w.task, w.variant, int(s)) for s in snakemake.params.seeds]
-    train_seeds(runs, policy_paths=list(out.policy), curve_paths=list(out.curve),
+    train_seeds(runs, policy_paths=as_list(out.policy), curve_paths=as_list(out.curve),
                 threads=snakemake.threads, progress=False)
 except Exception:
     logging.getLogger("train").exception("training failed")

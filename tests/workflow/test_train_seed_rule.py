@@ -1,0 +1,29 @@
+"""The per-seed training rule (scale-aware variants) runs through its adapter.
+
+The smoke study has no scale-aware variant, so without this test the rule
+``train_seed`` would only ever run in the full paper study.
+"""
+
+import pandas as pd
+import pytest
+from conftest import copy_workflow, snakemake
+
+pytestmark = pytest.mark.e2e
+
+SCALE = """
+ablations:
+  seeds: [1]
+  groups: {scale: [dgql, scale_aware]}
+  run: [scale]
+"""
+
+
+def test_train_seed_writes_one_seed_s_policy_and_curve(tmp_path):
+    work = copy_workflow(tmp_path / "wf")
+    (work / "scale.yaml").write_text(SCALE)
+    target = "results/train/task=go_to_position/variant=scale_aware/seed=1"
+    proc = snakemake(work, f"{target}/policy.pt", f"{target}/curve.parquet", "--cores", "1",
+                     "--configfile", "config/smoke.yaml", "scale.yaml")
+    assert "train_seed" in proc.stdout + proc.stderr
+    curve = pd.read_parquet(work / target / "curve.parquet")
+    assert len(curve) == 16 and (curve.seed == 1).all() and (curve.variant == "scale_aware").all()
