@@ -6,6 +6,7 @@ The smoke study has no scale-aware variant, so without this test the rule
 
 import pandas as pd
 import pytest
+
 from conftest import copy_workflow, snakemake
 
 pytestmark = pytest.mark.e2e
