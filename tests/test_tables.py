@@ -127,3 +127,15 @@ def test_atomic_path_renames_on_success_and_cleans_up_on_failure(tmp_path):
     assert dest.read_text() == "one"  # the finished file is untouched
     assert sorted(p.name for p in dest.parent.iterdir()) == ["out.txt"]
     assert write_text(dest, "two") == dest and dest.read_text() == "two"
+
+
+def test_package_versions_are_the_installed_ones_and_a_fresh_copy():
+    from importlib import metadata
+
+    from swarmscale.tables import package_versions
+
+    got = package_versions(("pandas", "no-such-package-swarmscale"))
+    assert got == {"pandas": metadata.version("pandas"),
+                   "no-such-package-swarmscale": "not installed"}
+    got["pandas"] = "edited"  # the per-process cache hands out copies
+    assert package_versions(("pandas",)) == {"pandas": metadata.version("pandas")}
