@@ -391,3 +391,16 @@ def test_no_two_variants_of_a_group_are_the_same_experiment(paper_cfg):
                     if ra.model != rb.model and (ra.task, ra.train) == (rb.task, rb.train):
                         assert not torch.allclose(q[a], q[b]), (
                             f"{group}/{task}: {a} and {b} compute the same function")
+
+
+def test_run_identity_is_the_tables_identity_columns(paper_cfg):
+    from swarmscale.config import RunConfig
+    from swarmscale.tables import TRAIN_SCHEMA
+
+    study = validate_config(paper_cfg)
+    ident = study.run("go_to_position", "k3", 2).identity()
+    assert list(ident) == TRAIN_SCHEMA.names[:7]
+    assert ident == {"task": "go_to_position", "variant": "k3", "seed": 2, "k": 3, "layers": 1,
+                     "aggregator": "gat", "n_train": 10}
+    greedy = RunConfig(study.task_configs["go_to_position"], study.model, study.train, "greedy", 0)
+    assert greedy.identity()["aggregator"] == "none"  # as evaluation builds a baseline's run

@@ -462,6 +462,21 @@ class RunConfig:
         """Short sha256 of the canonical JSON of this config."""
         return config_hash(self.to_dict())
 
+    def identity(self) -> dict[str, Any]:
+        """The run-identity columns of every row this run writes (training curves, evaluations).
+
+        A baseline has no message passing: its aggregator is ``none``.
+        """
+        return {
+            "task": self.task.name,
+            "variant": self.variant,
+            "seed": int(self.seed),
+            "k": int(self.model.k),
+            "layers": int(self.model.layers),
+            "aggregator": "none" if self.variant in BASELINES else self.model.aggregator,
+            "n_train": int(self.train.n_agents),
+        }
+
 
 MODEL_KEYS = tuple(f.name for f in dataclasses.fields(ModelConfig))
 TRAIN_KEYS = tuple(f.name for f in dataclasses.fields(TrainConfig))

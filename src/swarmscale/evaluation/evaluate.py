@@ -193,26 +193,12 @@ def resolve_policy(
     return execution_policy(model), run, extra
 
 
-def identity(run: RunConfig) -> dict[str, Any]:
-    """The run-identity columns of every row of a job (baselines: aggregator none)."""
-    baseline = run.variant in BASELINES
-    return {
-        "task": run.task.name,
-        "variant": run.variant,
-        "seed": int(run.seed),
-        "k": int(run.model.k),
-        "layers": int(run.model.layers),
-        "aggregator": "none" if baseline else run.model.aggregator,
-        "n_train": int(run.train.n_agents),
-    }
-
-
 def episodes_frame(
     run: RunConfig, task: TaskConfig, n_agents: int, seeds: list[int], metrics: dict[str, Tensor]
 ) -> pd.DataFrame:
     """One EVAL_SCHEMA row per episode of ``task`` (the task played, which sets the centres)."""
     b = len(seeds)
-    cols: dict[str, Any] = {k: [v] * b for k, v in identity(run).items()}
+    cols: dict[str, Any] = {k: [v] * b for k, v in run.identity().items()}
     cols["n_agents"] = [int(n_agents)] * b
     cols["episode"] = list(range(b))
     cols["episode_seed"] = list(seeds)

@@ -426,7 +426,7 @@ class Trainer:
             (``swarmscale bench train`` interleaves trainers this way).
         """
         cfg = self.cfg
-        idents = [_identity(r) for r in self.runs]
+        idents = [r.identity() for r in self.runs]
         start = time.perf_counter()
         pending: int | None = None  # episode whose weights are frozen, not yet validated
         bar = None
@@ -502,14 +502,6 @@ class Trainer:
 def _slice(batch: ReplayBatch, a: int, b: int) -> ReplayBatch:
     return ReplayBatch(batch.obs[a:b], batch.actions[a:b], batch.rewards[a:b],
                        batch.next_obs[a:b], batch.nbr[a:b], batch.next_nbr[a:b])
-
-
-def _identity(run: RunConfig) -> dict[str, Any]:
-    return {
-        "task": run.task.name, "variant": run.variant, "seed": int(run.seed),
-        "k": int(run.model.k), "layers": int(run.model.layers),
-        "aggregator": run.model.aggregator, "n_train": int(run.train.n_agents),
-    }
 
 
 def train_seeds(
