@@ -59,3 +59,22 @@ def paper_config() -> Callable[[], dict[str, Any]]:
 
     raw = load_config([ROOT / "config" / "config.yaml"])
     return lambda: copy.deepcopy(raw)
+
+
+@pytest.fixture(autouse=True)
+def one_torch_thread():
+    """Every test runs torch on one intra-op thread, as every job of the DAG does.
+
+    The jobs' rules declare ``threads: 1`` and the entry points set torch to
+    it. The bitwise claims the tests make (seeds stacked in one learner equal
+    each seed alone, reruns equal) hold at that setting; with two threads a
+    reduction over a stacked seed axis can split differently and differ in
+    the last bit. Pinning it here also keeps a test's outcome independent of
+    which earlier test last called ``torch.set_num_threads``.
+    """
+    import torch
+
+    before = torch.get_num_threads()
+    torch.set_num_threads(1)
+    yield
+    torch.set_num_threads(before)
