@@ -4,7 +4,7 @@ import pytest
 import torch
 
 from swarmscale.config import ModelConfig
-from swarmscale.learn.inductor import ShapeCompiled, check_compiler
+from swarmscale.learn.inductor import ShapeCompiled
 from swarmscale.learn.optim import (
     FlatAdam,
     adam_update,
@@ -14,6 +14,7 @@ from swarmscale.learn.optim import (
     unflatten,
 )
 from swarmscale.policy.model import GraphQNetwork
+from swarmscale.toolchain import check_compiler
 
 
 def test_flat_adam_and_adam_update_equal_torch_adam_bitwise():
@@ -74,11 +75,11 @@ def test_missing_compiler_is_named(monkeypatch):
 
 
 def test_inductor_module_does_not_import_torch_at_import_time():
-    """The workflow calls check_compiler at parse time; that must not load torch."""
+    """Importing the compile module and checking the compiler must not load torch."""
     import subprocess
     import sys
 
-    code = ("import sys; import swarmscale.learn.inductor as m; m.check_compiler(); "
-            "print('torch' in sys.modules)")
+    code = ("import sys; import swarmscale.learn.inductor; import swarmscale.toolchain as m; "
+            "m.check_compiler(); print('torch' in sys.modules)")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "False"

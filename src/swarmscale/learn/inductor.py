@@ -16,37 +16,23 @@ This uses private torch APIs (``make_fx``, ``FakeTensorMode``, ``ShapeEnv``,
 ``torch._inductor.compile``), which is why ``pyproject.toml`` pins torch
 exactly. They are confined to this module.
 
-This module imports torch lazily, so that the workflow can call
-:func:`check_compiler` at DAG-parse time without loading torch.
+This module imports torch lazily. The compiler check it runs before compiling
+is :func:`swarmscale.toolchain.check_compiler`, which the workflow also calls
+at DAG-parse time.
 """
 
 from __future__ import annotations
 
 import logging
-import os
-import shutil
 import time
 from collections.abc import Callable
 from typing import Any
 
+from swarmscale.toolchain import check_compiler
+
 log = logging.getLogger(__name__)
 
-__all__ = ["ShapeCompiled", "check_compiler"]
-
-
-def check_compiler() -> str:
-    """The C++ compiler torch inductor will use; raise a clear error when there is none.
-
-    Raises:
-        RuntimeError: No C++ compiler (``$CXX``, ``c++``, ``g++``, ``clang++``) on PATH.
-    """
-    for name in (os.environ.get("CXX"), "c++", "g++", "clang++"):
-        if name and shutil.which(name):
-            return str(shutil.which(name))
-    raise RuntimeError(
-        "train.compile: true needs a C++ compiler for torch inductor, and none of $CXX, c++, "
-        "g++, clang++ is on PATH; install one (e.g. apt install g++) or set train.compile: false"
-    )
+__all__ = ["ShapeCompiled"]
 
 
 class ShapeCompiled:
