@@ -69,8 +69,11 @@ def td_loss(q: Tensor, actions: Tensor, target: Tensor) -> Tensor:
     return torch.nn.functional.mse_loss(q_a, target)
 
 
-class DenseQ(nn.Module):
-    """The dense k-NN view of a graph Q-network (its parameters, prefixed ``net.``).
+class _QView(nn.Module):
+    """A Q-network seen as ``(obs, nbr, masks, train) -> Q``, its parameters prefixed ``net.``.
+
+    The learner calls its views through ``torch.func.functional_call`` with
+    flat parameters, so a view holds the network only as a template.
 
     Shapes:
         obs: (B, N, n_obs); nbr: (B, N, kk); masks: K x (B, N, hidden) -> (B, N, n_actions)
@@ -79,6 +82,10 @@ class DenseQ(nn.Module):
     def __init__(self, net: GraphQNetwork):
         super().__init__()
         self.net = net
+
+
+class DenseQ(_QView):
+    """The dense k-NN view of a graph Q-network (the fast path)."""
 
     def forward(self, obs: Tensor, nbr: Tensor, masks: Sequence[Tensor] | None = None,
                 train: bool = False) -> Tensor:
@@ -90,16 +97,8 @@ class DenseQ(nn.Module):
         return dense_q(self.net, obs, nbr, masks)
 
 
-class PygQ(nn.Module):
-    """The PyG view of a graph Q-network on the k-NN graph of ``nbr`` (the reference).
-
-    Shapes:
-        obs: (B, N, n_obs); nbr: (B, N, kk); masks: K x (B, N, hidden) -> (B, N, n_actions)
-    """
-
-    def __init__(self, net: GraphQNetwork):
-        super().__init__()
-        self.net = net
+class PygQ(_QView):
+    """The PyG view of a graph Q-network on the k-NN graph of ``nbr`` (the reference)."""
 
     def forward(self, obs: Tensor, nbr: Tensor, masks: Sequence[Tensor] | None = None,
                 train: bool = False) -> Tensor:
