@@ -9,9 +9,24 @@ from swarmscale.policy.graph import knn_neighbours, neighbours_to_edge_index
 from swarmscale.policy.model import GraphQNetwork
 
 
-def _pyg_q(model, obs, nbr):
+def _pyg_q(model, obs, nbr, to_edge_index=neighbours_to_edge_index):
     b, n, d = obs.shape
-    return model(obs.reshape(b * n, d), neighbours_to_edge_index(nbr)).view(b, n, -1)
+    return model(obs.reshape(b * n, d), to_edge_index(nbr)).view(b, n, -1)
+
+
+def _assert_dense_equals_pyg(model, obs, nbr, to_edge_index=neighbours_to_edge_index):
+    """dense_q and the PyG layers agree in Q-values and in every parameter's gradient."""
+    w = torch.randn(*obs.shape[:2], 9)
+    model.zero_grad()
+    q_ref = _pyg_q(model, obs, nbr, to_edge_index)
+    (q_ref * w).sum().backward()
+    g_ref = {k: p.grad.clone() for k, p in model.named_parameters()}
+    model.zero_grad()
+    q = dense_q(model, obs, nbr)
+    (q * w).sum().backward()
+    torch.testing.assert_close(q, q_ref, atol=1e-5, rtol=1e-5)
+    for name, p in model.named_parameters():
+        torch.testing.assert_close(p.grad, g_ref[name], atol=1e-5, rtol=1e-5, msg=name)
 
 
 def test_every_aggregator_has_a_dense_form():
@@ -38,17 +53,7 @@ def test_dense_matches_pyg_outputs_and_gradients(aggregator, layers, self_loops)
     for b, n in [(1, 2), (3, 4), (2, 7)]:
         obs = torch.randn(b, n, 6)
         nbr = knn_neighbours(obs[..., :2], cfg.k)
-        w = torch.randn(b, n, 9)
-        model.zero_grad()
-        q_ref = _pyg_q(model, obs, nbr)
-        (q_ref * w).sum().backward()
-        g_ref = {k: p.grad.clone() for k, p in model.named_parameters()}
-        model.zero_grad()
-        q = dense_q(model, obs, nbr)
-        (q * w).sum().backward()
-        torch.testing.assert_close(q, q_ref, atol=1e-5, rtol=1e-5)
-        for name, p in model.named_parameters():
-            torch.testing.assert_close(p.grad, g_ref[name], atol=1e-5, rtol=1e-5, msg=name)
+        _assert_dense_equals_pyg(model, obs, nbr)
 
 
 def test_dense_dropout_active_in_training_mode():
@@ -120,14 +125,4 @@ def test_dense_matches_pyg_on_the_padded_complete_graph(aggregator, self_loops):
     obs = torch.randn(b, n, 6)
     nbr = complete_neighbours(b, n)
     assert (nbr == PAD).sum() == b * (n - 1) and nbr[0, 0, -1] == 0  # agent 0 hears itself
-    w = torch.randn(b, n, 9)
-    model.zero_grad()
-    q_ref = model(obs.reshape(b * n, 6), padded_to_edge_index(nbr)).view(b, n, -1)
-    (q_ref * w).sum().backward()
-    g_ref = {k: p.grad.clone() for k, p in model.named_parameters()}
-    model.zero_grad()
-    q = dense_q(model, obs, nbr)
-    (q * w).sum().backward()
-    torch.testing.assert_close(q, q_ref, atol=1e-5, rtol=1e-5)
-    for name, p in model.named_parameters():
-        torch.testing.assert_close(p.grad, g_ref[name], atol=1e-5, rtol=1e-5, msg=name)
+    _assert_dense_equals_pyg(model, obs, nbr, padded_to_edge_index)
