@@ -73,6 +73,7 @@ def _cmd_view(args: argparse.Namespace) -> int:
     import torch
 
     from swarmscale.evaluation.evaluate import episode_seeds, resolve_policy, rollout
+    from swarmscale.evaluation.trajectories import Scene
     from swarmscale.evaluation.viewer import stream
 
     study = _study(args)
@@ -86,9 +87,8 @@ def _cmd_view(args: argparse.Namespace) -> int:
     positions, _ = rollout(policy, task, args.n, episode_seeds(study.evaluate.seed, args.episodes),
                            run.model.k)
     sent = stream(
-        positions.numpy(), dt=task.dt, agent_radius=task.agent_radius, goal=task.goal,
-        goal_radius=study.evaluate.goal_radius, obstacle_center=task.obstacle_center,
-        obstacle_radius=task.obstacle_radius, port=args.port, speed=args.speed,
+        positions.numpy(), Scene.of(task, study.evaluate.goal_radius), port=args.port,
+        speed=args.speed,
         loops=args.loops, on_start=lambda url: print(f"open {url}", flush=True),
     )
     print(f"streamed {sent} steps")

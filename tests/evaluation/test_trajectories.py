@@ -9,6 +9,7 @@ from swarmscale.evaluation.trajectories import (
     EPISODE_GAP_STEPS,
     SCENE_TOPIC,
     STATE_TOPIC,
+    Scene,
     episode_step,
     episode_time_ns,
     read_episode,
@@ -26,9 +27,9 @@ def positions() -> np.ndarray:
 
 def write(path, obstacle=True, pos=None):
     return write_trajectories(
-        path, positions() if pos is None else pos, dt=0.1, agent_radius=0.05,
-        goal=(-0.8, 0.8), goal_radius=0.1,
-        obstacle_center=(-0.1, 0.1) if obstacle else None, obstacle_radius=0.2,
+        path, positions() if pos is None else pos,
+        Scene(dt=0.1, agent_radius=0.05, goal=(-0.8, 0.8), goal_radius=0.1,
+              obstacle_center=(-0.1, 0.1) if obstacle else None, obstacle_radius=0.2),
         metadata={"task": "obstacle_avoidance", "config": {"k": 5}, "episode_seeds": [1, 2]},
     )
 
@@ -127,3 +128,14 @@ def test_no_obstacle_atomic_and_bad_input(tmp_path):
     with pytest.raises(ValueError, match=r"\(T \+ 1, B, N, 2\)"):
         write(tmp_path / "c.mcap", pos=positions()[0])
     assert sorted(p.name for p in tmp_path.iterdir()) == ["a.mcap"]
+
+
+def test_scene_of_a_task_takes_its_geometry():
+    from swarmscale.config import TaskConfig
+
+    task = TaskConfig(name="obstacle_avoidance", goal=(0.5, -0.25), obstacle_center=(0.1, 0.2),
+                      obstacle_radius=0.3, agent_radius=0.07, dt=0.05)
+    assert Scene.of(task, goal_radius=0.12) == Scene(
+        dt=0.05, agent_radius=0.07, goal=(0.5, -0.25), goal_radius=0.12,
+        obstacle_center=(0.1, 0.2), obstacle_radius=0.3)
+    assert Scene.of(TaskConfig(name="go_to_position"), 0.1).obstacle_center is None

@@ -7,11 +7,11 @@ from mcap.reader import make_reader
 from mcap_protobuf.decoder import DecoderFactory
 
 from swarmscale.cli import main
-from swarmscale.evaluation.trajectories import SCENE_TOPIC, STATE_TOPIC
+from swarmscale.evaluation.trajectories import SCENE_TOPIC, STATE_TOPIC, Scene
 from swarmscale.evaluation.viewer import stream
 
-GEOMETRY = dict(dt=0.1, agent_radius=0.05, goal=(-0.8, 0.8), goal_radius=0.1,
-                obstacle_center=None, obstacle_radius=0.2)
+SCENE = Scene(dt=0.1, agent_radius=0.05, goal=(-0.8, 0.8), goal_radius=0.1,
+              obstacle_center=None, obstacle_radius=0.2)
 
 
 def test_stream_sends_every_step_of_every_loop(tmp_path):
@@ -19,7 +19,7 @@ def test_stream_sends_every_step_of_every_loop(tmp_path):
     ctx = foxglove.Context()
     writer = foxglove.open_mcap(tmp_path / "live.mcap", context=ctx)  # records the stream
     urls, pauses = [], []
-    sent = stream(pos, **GEOMETRY, port=0, loops=2, speed=2.0, context=ctx,
+    sent = stream(pos, SCENE, port=0, loops=2, speed=2.0, context=ctx,
                   on_start=urls.append, sleep=pauses.append)
     writer.close()
     assert sent == 2 * 2 * 4
@@ -36,7 +36,7 @@ def test_stream_sends_every_step_of_every_loop(tmp_path):
 
 def test_bad_speed_is_named():
     with pytest.raises(ValueError, match="speed"):
-        stream(np.zeros((2, 1, 2, 2)), **GEOMETRY, port=0, speed=0)
+        stream(np.zeros((2, 1, 2, 2)), SCENE, port=0, speed=0)
 
 
 def test_cli_view_streams_a_baseline(capsys):

@@ -49,7 +49,7 @@ from torch import Tensor
 
 from swarmscale.config import BASELINES, ConfigError, EvalConfig, RunConfig, StudyConfig, TaskConfig
 from swarmscale.evaluation.metrics import episode_metrics
-from swarmscale.evaluation.trajectories import write_trajectories
+from swarmscale.evaluation.trajectories import Scene, write_trajectories
 from swarmscale.policy.baselines import Policy, make_baseline
 from swarmscale.sim.env import ForceSwarmEnv, SwarmEnv
 from swarmscale.sim.tasks import start_centre
@@ -257,9 +257,7 @@ def _write_outputs(
         write_table(episodes, staged[0], EVAL_SCHEMA, meta)
         write_table(pos_df, staged[1], POSITIONS_SCHEMA, meta)
         write_trajectories(
-            staged[2], positions.numpy(), dt=task.dt, agent_radius=task.agent_radius,
-            goal=task.goal, goal_radius=ev.goal_radius,
-            obstacle_center=task.obstacle_center, obstacle_radius=task.obstacle_radius,
+            staged[2], positions.numpy(), Scene.of(task, ev.goal_radius),
             metadata={
                 "task": task.name, "variant": run.variant, "seed": int(run.seed),
                 "n_agents": n_agents, "episodes": ev.episodes, "episode_seeds": seeds,

@@ -38,10 +38,11 @@ and renamed, so a killed job leaves no file under the final name.
 from __future__ import annotations
 
 import colorsys
+import dataclasses
 import json
-from collections.abc import Iterator, Mapping, Sequence
+from collections.abc import Iterator, Mapping
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import foxglove
 import numpy as np
@@ -69,12 +70,16 @@ from mcap.reader import make_reader
 
 from swarmscale.tables import atomic_path, package_versions
 
+if TYPE_CHECKING:
+    from swarmscale.config import TaskConfig
+
 __all__ = [
     "EPISODE_GAP_STEPS",
     "SCENE_TOPIC",
     "STATE_TOPIC",
     "FRAME",
     "METADATA_NAME",
+    "Scene",
     "episode_time_ns",
     "episode_step",
     "checked_positions",
@@ -93,6 +98,39 @@ FRAME = "world"
 METADATA_NAME = "swarmscale"
 
 _IDENTITY = Quaternion(x=0.0, y=0.0, z=0.0, w=1.0)
+
+
+@dataclasses.dataclass(frozen=True)
+class Scene:
+    """What a trajectory is drawn in: the clock and the task's static geometry.
+
+    The MCAP writer (:func:`write_trajectories`) and the live viewer
+    (:func:`swarmscale.evaluation.viewer.stream`) take the same scene, built
+    from the evaluated task by :meth:`of`.
+    """
+
+    dt: float
+    """Simulation step in seconds (the timeline's unit)."""
+    agent_radius: float
+    """Agent disc radius in metres; agents are spheres of diameter 2 agent_radius."""
+    goal: tuple[float, float]
+    """Goal position in metres."""
+    goal_radius: float
+    """Radius of the drawn goal disc in metres (``evaluate.goal_radius``)."""
+    obstacle_center: tuple[float, float] | None
+    """Obstacle centre in metres, or None for a task without obstacle."""
+    obstacle_radius: float
+    """Obstacle radius R in metres (drawn only with an obstacle centre)."""
+
+    @classmethod
+    def of(cls, task: TaskConfig, goal_radius: float) -> Scene:
+        """The scene of a resolved task, with the goal drawn at ``goal_radius``."""
+        return cls(
+            dt=task.dt, agent_radius=task.agent_radius, goal=tuple(task.goal),
+            goal_radius=goal_radius,
+            obstacle_center=None if task.obstacle_center is None else tuple(task.obstacle_center),
+            obstacle_radius=task.obstacle_radius,
+        )
 
 
 def episode_time_ns(episode: int, step: int, steps: int, dt: float) -> int:
@@ -130,15 +168,16 @@ def _cylinder(x: float, y: float, radius: float, height: float, color: Color
 
 def _static_entities(
     stamp: Timestamp, xs: list[list[float]], ys: list[list[float]], trail_colors: list[Color],
-    goal: Sequence[float], goal_radius: float, obstacle_center: Sequence[float] | None,
-    obstacle_radius: float, height: float,
+    scene: Scene,
 ) -> list[SceneEntity]:
     """Goal, obstacle and trail entities of one episode (xs, ys: [step][agent])."""
+    goal, centre = scene.goal, scene.obstacle_center
     entities = [SceneEntity(timestamp=stamp, frame_id=FRAME, id="goal", cylinders=[
-        _cylinder(goal[0], goal[1], goal_radius, 0.005, Color(r=0.0, g=0.0, b=0.0, a=0.8))])]
-    if obstacle_center is not None:
+        _cylinder(goal[0], goal[1], scene.goal_radius, 0.005,
+                  Color(r=0.0, g=0.0, b=0.0, a=0.8))])]
+    if centre is not None:  # as tall as an agent
         entities.append(SceneEntity(timestamp=stamp, frame_id=FRAME, id="obstacle", cylinders=[
-            _cylinder(obstacle_center[0], obstacle_center[1], obstacle_radius, height,
+            _cylinder(centre[0], centre[1], scene.obstacle_radius, 2 * scene.agent_radius,
                       Color(r=0.85, g=0.1, b=0.1, a=0.9))]))
     n, steps = len(xs[0]), len(xs)
     lines = [
@@ -152,14 +191,7 @@ def _static_entities(
 
 
 def scene_messages(
-    positions: np.ndarray,
-    *,
-    dt: float,
-    agent_radius: float,
-    goal: Sequence[float],
-    goal_radius: float,
-    obstacle_center: Sequence[float] | None,
-    obstacle_radius: float,
+    positions: np.ndarray, scene: Scene
 ) -> Iterator[tuple[int, SceneUpdate, PosesInFrame]]:
     """Every step's messages, in timeline order: ``(log_time_ns, scene, state)``.
 
@@ -170,14 +202,14 @@ def scene_messages(
         positions: (T + 1, B, N, 2), already validated and rounded
     """
     steps, episodes, n = positions.shape[0] - 1, positions.shape[1], positions.shape[2]
-    diameter = 2 * agent_radius
+    diameter = 2 * scene.agent_radius
     size = Vector3(x=diameter, y=diameter, z=diameter)
     colors = [_agent_color(i, n) for i in range(n)]
     trail_colors = [_agent_color(i, n, 0.5) for i in range(n)]
     for e in range(episodes):
         xs, ys = positions[:, e, :, 0].tolist(), positions[:, e, :, 1].tolist()
         for t in range(steps + 1):
-            ns = episode_time_ns(e, t, steps, dt)
+            ns = episode_time_ns(e, t, steps, scene.dt)
             stamp = _stamp(ns)
             poses = [_pose(x, y) for x, y in zip(xs[t], ys[t], strict=True)]
             agents = SceneEntity(timestamp=stamp, frame_id=FRAME, id="agents", spheres=[
@@ -187,9 +219,7 @@ def scene_messages(
                 update = SceneUpdate(
                     deletions=[SceneEntityDeletion(
                         timestamp=stamp, type=SceneEntityDeletionType.All, id="")],
-                    entities=[agents, *_static_entities(
-                        stamp, xs, ys, trail_colors, goal, goal_radius, obstacle_center,
-                        obstacle_radius, diameter)])
+                    entities=[agents, *_static_entities(stamp, xs, ys, trail_colors, scene)])
             else:
                 update = SceneUpdate(entities=[agents])
             yield ns, update, PosesInFrame(timestamp=stamp, frame_id=FRAME, poses=poses)
@@ -212,13 +242,8 @@ def checked_positions(positions: np.ndarray) -> np.ndarray:
 def write_trajectories(
     path: str | Path,
     positions: np.ndarray,
+    scene: Scene,
     *,
-    dt: float,
-    agent_radius: float,
-    goal: Sequence[float],
-    goal_radius: float,
-    obstacle_center: Sequence[float] | None,
-    obstacle_radius: float,
     metadata: Mapping[str, Any],
 ) -> Path:
     """Write all episodes of one evaluation job to an MCAP file, atomically.
@@ -226,12 +251,7 @@ def write_trajectories(
     Args:
         path: Destination ``.mcap`` file.
         positions: Agent centres of every episode, start state included.
-        dt: Simulation step in seconds.
-        agent_radius: Agent disc radius (metres); spheres have diameter 2 * radius.
-        goal: Goal position (metres).
-        goal_radius: Radius of the drawn goal disc (metres).
-        obstacle_center: Obstacle centre, or None for a task without obstacle.
-        obstacle_radius: Obstacle radius R (metres).
+        scene: The clock and the static geometry the agents are drawn in.
         metadata: JSON-serialisable values for the ``swarmscale`` metadata record
             (package versions and the time layout are added).
 
@@ -252,7 +272,8 @@ def write_trajectories(
     meta["versions"] = json.dumps(package_versions(), sort_keys=True)
     meta["time_layout"] = json.dumps({
         "log_time_ns": "(episode * (T + 1 + gap) + step) * dt * 1e9",
-        "T": steps, "gap": EPISODE_GAP_STEPS, "dt": dt, "episodes": episodes, "n_agents": n,
+        "T": steps, "gap": EPISODE_GAP_STEPS, "dt": scene.dt, "episodes": episodes,
+        "n_agents": n,
     })
     # a context of its own: the file gets exactly these channels, whatever else logs
     ctx = foxglove.Context()
@@ -261,14 +282,12 @@ def write_trajectories(
         writer = foxglove.open_mcap(tmp, allow_overwrite=True, context=ctx,
                                     writer_options=options)
         try:
-            scene = SceneUpdateChannel(SCENE_TOPIC, context=ctx)
-            state = PosesInFrameChannel(STATE_TOPIC, context=ctx)
+            scene_ch = SceneUpdateChannel(SCENE_TOPIC, context=ctx)
+            state_ch = PosesInFrameChannel(STATE_TOPIC, context=ctx)
             writer.write_metadata(METADATA_NAME, meta)
-            for ns, update, poses in scene_messages(
-                    pos, dt=dt, agent_radius=agent_radius, goal=goal, goal_radius=goal_radius,
-                    obstacle_center=obstacle_center, obstacle_radius=obstacle_radius):
-                scene.log(update, log_time=ns)
-                state.log(poses, log_time=ns)
+            for ns, update, poses in scene_messages(pos, scene):
+                scene_ch.log(update, log_time=ns)
+                state_ch.log(poses, log_time=ns)
         finally:
             writer.close()
     return path

@@ -12,13 +12,14 @@ from __future__ import annotations
 
 import logging
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable
 
 import numpy as np
 
 from swarmscale.evaluation.trajectories import (
     SCENE_TOPIC,
     STATE_TOPIC,
+    Scene,
     checked_positions,
     episode_time_ns,
     scene_messages,
@@ -31,13 +32,8 @@ __all__ = ["stream"]
 
 def stream(
     positions: np.ndarray,
+    scene: Scene,
     *,
-    dt: float,
-    agent_radius: float,
-    goal: Sequence[float],
-    goal_radius: float,
-    obstacle_center: Sequence[float] | None,
-    obstacle_radius: float,
     port: int = 8765,
     host: str = "127.0.0.1",
     speed: float = 1.0,
@@ -50,12 +46,7 @@ def stream(
 
     Args:
         positions: Agent centres of every episode, start state included.
-        dt: Simulation step in seconds.
-        agent_radius: Agent disc radius in metres.
-        goal: Goal position in metres.
-        goal_radius: Radius of the drawn goal disc.
-        obstacle_center: Obstacle centre, or None.
-        obstacle_radius: Obstacle radius in metres.
+        scene: The clock and the static geometry the agents are drawn in.
         port: WebSocket port (0: any free port).
         host: Interface to bind.
         speed: Playback speed; ``inf`` streams without pausing.
@@ -88,20 +79,18 @@ def stream(
         if on_start is not None:
             on_start(url)
         log.info("streaming %d episodes on ws://%s:%d (%s)", pos.shape[1], host, server.port, url)
-        scene = SceneUpdateChannel(SCENE_TOPIC, context=ctx)
-        state = PosesInFrameChannel(STATE_TOPIC, context=ctx)
+        scene_ch = SceneUpdateChannel(SCENE_TOPIC, context=ctx)
+        state_ch = PosesInFrameChannel(STATE_TOPIC, context=ctx)
         # each loop continues the timeline, so the app never sees time run backwards
-        span = episode_time_ns(pos.shape[1], 0, pos.shape[0] - 1, dt)
+        span = episode_time_ns(pos.shape[1], 0, pos.shape[0] - 1, scene.dt)
         loop = 0
         while loops == 0 or loop < loops:
-            for ns, update, poses in scene_messages(
-                    pos, dt=dt, agent_radius=agent_radius, goal=goal, goal_radius=goal_radius,
-                    obstacle_center=obstacle_center, obstacle_radius=obstacle_radius):
-                scene.log(update, log_time=ns + loop * span)
-                state.log(poses, log_time=ns + loop * span)
+            for ns, update, poses in scene_messages(pos, scene):
+                scene_ch.log(update, log_time=ns + loop * span)
+                state_ch.log(poses, log_time=ns + loop * span)
                 sent += 1
                 if np.isfinite(speed):
-                    sleep(dt / speed)
+                    sleep(scene.dt / speed)
             loop += 1
     finally:
         server.stop()
