@@ -193,7 +193,7 @@ EVAL_SCHEMA = pa.schema(
                "Mean distance of the agents to the swarm centroid after the last step."),
         _field("obstacle_hits", pa.float64(), "agent-steps",
                "The authors' hit count: pairs (i, t), t = 1..T, with ‖p_i^t - o‖ <= "
-               "evaluate.hit_radius (0.3 m); NaN for tasks without obstacle."),
+               "evaluate.hit_radius; NaN for tasks without obstacle."),
         _field("first_step_distance", pa.float64(), "m",
                "Mean over agents of the distance to the goal after the first step, "
                "(1/N) sum_i ‖p_i^1 - g‖: the authors' \"beginning\" distance."),
