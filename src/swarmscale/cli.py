@@ -87,9 +87,9 @@ def _cmd_view(args: argparse.Namespace) -> int:
     positions, _ = rollout(policy, task, args.n, episode_seeds(study.evaluate.seed, args.episodes),
                            run.model.k)
     sent = stream(
-        positions.numpy(), Scene.of(task, study.evaluate.goal_radius), port=args.port,
-        speed=args.speed,
-        loops=args.loops, on_start=lambda url: print(f"open {url}", flush=True),
+        positions.numpy(), Scene.of(task, study.evaluate.goal_radius),
+        port=args.port, speed=args.speed, loops=args.loops,
+        on_start=lambda url: print(f"open {url}", flush=True),
     )
     print(f"streamed {sent} steps")
     return 0
