@@ -4,7 +4,7 @@ import pytest
 import torch
 
 from swarmscale.config import AGGREGATORS, ModelConfig
-from swarmscale.policy.dense import DENSE_LAYERS, dense_q, gather_neighbours
+from swarmscale.policy.dense import DENSE_LAYERS, dense_q, gather_neighbours, slot_sum
 from swarmscale.policy.graph import knn_neighbours, neighbours_to_edge_index
 from swarmscale.policy.model import GraphQNetwork
 
@@ -40,6 +40,35 @@ def test_gather_neighbours_values():
     assert got.shape == (1, 3, 2, 2)
     assert torch.equal(got[0, 0], torch.tensor([[2.0, 3.0], [4.0, 5.0]]))
     assert torch.equal(got[0, 2], torch.tensor([[2.0, 3.0], [0.0, 1.0]]))
+
+
+def test_slot_sum_values():
+    x = torch.tensor([[[[1.0, 2.0], [3.0, 4.0], [5.0, 6.0]]]])  # (1, 1, 3 slots, 2)
+    w = torch.tensor([[[0.5, 1.0, 2.0]]])
+    assert torch.equal(slot_sum(x), torch.tensor([[[9.0, 12.0]]]))
+    assert torch.equal(slot_sum(x, w), torch.tensor([[[13.5, 17.0]]]))  # 0.5 x0 + x1 + 2 x2
+
+
+@pytest.mark.parametrize("slots", [1, 2, 5, 6, 8, 9, 10, 17])
+def test_slot_sum_is_bitwise_the_eager_sum(slots):
+    """The same sequential order as ATen's ``sum(dim=2)``: the paper's trainings keep their bits."""
+    gen = torch.Generator().manual_seed(slots)
+    x = torch.randn(4, 10, slots, 32, generator=gen)
+    w = torch.rand(4, 10, slots, generator=gen)
+    assert torch.equal(slot_sum(x), x.sum(dim=2))
+    assert torch.equal(slot_sum(x, w), (w.unsqueeze(-1) * x).sum(dim=2))
+
+
+@pytest.mark.parametrize("aggregator", AGGREGATORS)
+def test_dense_matches_pyg_with_eight_or_more_slots(aggregator):
+    """k = 8 (9 slots with the self-loop): the slot count where inductor's layout changed."""
+    torch.manual_seed(3)
+    cfg = ModelConfig(aggregator=aggregator, hidden=8, head_hidden=8, dropout=0.0, k=8)
+    model = GraphQNetwork(cfg).eval()
+    obs = torch.randn(3, 11, 6)
+    nbr = knn_neighbours(obs[..., :2], cfg.k)
+    assert nbr.shape == (3, 11, 8)
+    _assert_dense_equals_pyg(model, obs, nbr)
 
 
 @pytest.mark.parametrize("aggregator", AGGREGATORS)

@@ -57,7 +57,7 @@ from torch_geometric.nn import GATConv, GCNConv, GraphConv, SAGEConv
 
 __all__ = [
     "DENSE_LAYERS", "NoDenseFormError", "dense_embed", "dense_layer", "dense_q",
-    "dense_form_error", "gather_neighbours", "has_dense_form",
+    "dense_form_error", "gather_neighbours", "has_dense_form", "slot_sum",
 ]
 
 
@@ -84,6 +84,30 @@ def gather_neighbours(x: Tensor, nbr: Tensor) -> Tensor:
     b, n, kk = nbr.shape
     d = x.shape[-1]
     return x.reshape(b * n, d).index_select(0, flat_neighbour_index(nbr)).view(b, n, kk, d)
+
+
+def slot_sum(x: Tensor, weights: Tensor | None = None) -> Tensor:
+    """Sum over the neighbour slots, optionally weighted, written slot by slot.
+
+    ``((w_0 x_0 + w_1 x_1) + w_2 x_2) + ...``: every add is pointwise over the
+    feature axis. Why not ``(w.unsqueeze(-1) * x).sum(dim=2)``: for a slot axis
+    of 8 or more (the AVX2 width of fp32; ``k = 8``, or the complete training
+    graph at N = 10), inductor's CPU code generator vectorises that reduction
+    *across the slots* and then fetches each lane through the neighbour index
+    one element at a time; the compiled target forward of a ``k = 8`` training
+    ran 4x slower than slot by slot, and the gradient step 1.8x
+    (docs/PERFORMANCE.md). The order is the sequential one: bitwise the same as
+    ``.sum(dim=2)`` in eager mode (up to 17 slots, where ATen's cascade sum
+    starts) and in compiled code below 8 slots, so the paper config (k = 5)
+    trains to the same bits as before.
+
+    Shapes:
+        x: (B, N, S, d); weights: (B, N, S) or None -> (B, N, d)
+    """
+    out = x[:, :, 0] if weights is None else weights[..., 0:1] * x[:, :, 0]
+    for j in range(1, x.shape[2]):
+        out = out + (x[:, :, j] if weights is None else weights[..., j:j + 1] * x[:, :, j])
+    return out
 
 
 def _sources(nbr: Tensor, self_loops: bool) -> Tensor:
@@ -119,7 +143,7 @@ def _gat(conv: GATConv, h: Tensor, nbr: Tensor, mask: Tensor | None = None) -> T
         logits = logits.masked_fill(~_sources_mask(mask, nbr, conv.add_self_loops),
                                      float("-inf"))
     alpha = torch.softmax(logits, dim=-1)  # (B, N, S)
-    out = (alpha.unsqueeze(-1) * gather_neighbours(z, src)).sum(dim=2)
+    out = slot_sum(gather_neighbours(z, src), alpha)
     if conv.bias is not None:
         out = out + conv.bias
     return out
@@ -150,7 +174,7 @@ def _gcn(conv: GCNConv, h: Tensor, nbr: Tensor, mask: Tensor | None = None) -> T
     z = conv.lin(h)
     loops = int(conv.add_self_loops)
     if mask is None:  # every k-NN node has the same in-degree
-        agg = gather_neighbours(z, nbr).sum(dim=2)
+        agg = slot_sum(gather_neighbours(z, nbr))
         deg = nbr.shape[-1] + loops
         if loops:
             agg = agg + z
@@ -160,7 +184,7 @@ def _gcn(conv: GCNConv, h: Tensor, nbr: Tensor, mask: Tensor | None = None) -> T
         deg = w.sum(-1) + loops  # (B, N) in-degree of each node
         inv = deg.clamp(min=1).rsqrt()
         w = w * gather_neighbours(inv.unsqueeze(-1), nbr).squeeze(-1) * inv.unsqueeze(-1)
-        out = (w.unsqueeze(-1) * gather_neighbours(z, nbr)).sum(dim=2)
+        out = slot_sum(gather_neighbours(z, nbr), w)
         if loops:
             out = out + z * (inv * inv).unsqueeze(-1)
     if conv.bias is not None:
@@ -171,9 +195,9 @@ def _gcn(conv: GCNConv, h: Tensor, nbr: Tensor, mask: Tensor | None = None) -> T
 def _masked_mean(x: Tensor, mask: Tensor | None) -> Tensor:
     """x: (B, N, kk, d) -> mean over the valid slots (B, N, d)."""
     if mask is None:
-        return x.mean(dim=2)
-    w = mask.to(x.dtype).unsqueeze(-1)
-    return (x * w).sum(dim=2) / w.sum(dim=2).clamp(min=1)
+        return slot_sum(x) / x.shape[2]  # what x.mean(dim=2) computes: the sum, then / kk
+    w = mask.to(x.dtype)
+    return slot_sum(x, w) / w.sum(dim=2, keepdim=True).clamp(min=1)
 
 
 def _sage(conv: SAGEConv, h: Tensor, nbr: Tensor, mask: Tensor | None = None) -> Tensor:
@@ -193,7 +217,7 @@ def _reduce(aggr: str, x: Tensor, mask: Tensor | None) -> Tensor:
     if mask is not None:
         fill = float("-inf") if aggr == "max" else 0.0
         x = x.masked_fill(~mask.unsqueeze(-1), fill)
-    return x.amax(dim=2) if aggr == "max" else x.sum(dim=2)
+    return x.amax(dim=2) if aggr == "max" else slot_sum(x)
 
 
 _AGGRS = ("mean", "add", "sum", "max")
