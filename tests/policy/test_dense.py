@@ -57,6 +57,7 @@ def test_slot_sum_is_bitwise_the_eager_sum(slots):
     w = torch.rand(4, 10, slots, generator=gen)
     assert torch.equal(slot_sum(x), x.sum(dim=2))
     assert torch.equal(slot_sum(x, w), (w.unsqueeze(-1) * x).sum(dim=2))
+    assert torch.equal(slot_sum(x) / slots, x.mean(dim=2))  # the mean form's identity
 
 
 @pytest.mark.parametrize("aggregator", AGGREGATORS)

@@ -104,9 +104,12 @@ def slot_sum(x: Tensor, weights: Tensor | None = None) -> Tensor:
     Shapes:
         x: (B, N, S, d); weights: (B, N, S) or None -> (B, N, d)
     """
-    out = x[:, :, 0] if weights is None else weights[..., 0:1] * x[:, :, 0]
+    def term(j: int) -> Tensor:
+        return x[:, :, j] if weights is None else weights[..., j:j + 1] * x[:, :, j]
+
+    out = term(0)
     for j in range(1, x.shape[2]):
-        out = out + (x[:, :, j] if weights is None else weights[..., j:j + 1] * x[:, :, j])
+        out = out + term(j)
     return out
 
 
