@@ -263,6 +263,50 @@ def test_scale_aware_seeds_train_one_after_the_other(tmp_path):
     assert out[1]["val_return"] == alone["val_return"] and len(out) == 2
 
 
+def _target_rows(trainer, monkeypatch):
+    """Spy on the learner: the row count R of every target forward (S, R, N, ...)."""
+    rows, q_values = [], trainer.learner.q_values
+
+    def spy(flat, obs, nbr):
+        if flat is trainer.learner.target:
+            rows.append((obs.shape[1], obs.shape[2]))
+        return q_values(flat, obs, nbr)
+
+    monkeypatch.setattr(trainer.learner, "q_values", spy)
+    return rows
+
+
+def test_scale_aware_target_forward_takes_one_batch_at_a_time(monkeypatch):
+    # each call of learn() spreads its 2 x 3 batches over the stored sizes at random; a forward
+    # of all of a size's rows would give inductor a new shape per (N, batches of N)
+    run = tiny_run(episodes=12, n_agents_range=(3, 6), num_envs=2, updates_per_step=3,
+                   batch_size=8, learning_starts=8)
+    trainer = Trainer(run)
+    rows = _target_rows(trainer, monkeypatch)
+    trainer.fit()
+    assert len({n for _, n in rows}) >= 3  # several sizes were learnt from
+    assert rows and {r for r, _ in rows} == {8}
+    assert len(rows) == trainer.grad_steps  # one forward per gradient step
+
+
+def test_one_size_target_forward_covers_every_batch_of_a_step(monkeypatch):
+    run = tiny_run(episodes=6, num_envs=2, updates_per_step=3, batch_size=8, learning_starts=8,
+                   target_update=6)
+    trainer = Trainer(run)
+    rows = _target_rows(trainer, monkeypatch)
+    trainer.fit()
+    assert rows and {r for r, _ in rows} == {2 * 3 * 8}  # the 6 batches of a step, 8 rows each
+
+
+def test_target_forward_in_batches_is_bitwise_one_forward():
+    trainer = Trainer(tiny_run(n_agents_range=(3, 6), batch_size=8))
+    gen = torch.Generator().manual_seed(0)
+    obs = torch.randn(1, 40, 5, 6, generator=gen)
+    nbr = torch.stack([torch.randperm(5, generator=gen)[:3] for _ in range(200)]).view(1, 40, 5, 3)
+    whole = trainer.learner.q_values(trainer.learner.target, obs, nbr)
+    assert torch.equal(trainer._target_q(obs, nbr), whole)
+
+
 @pytest.mark.parametrize("task", ["go_to_position", "obstacle_avoidance"])
 def test_force_env_is_bit_identical_to_swarm_env(task):
     """The lean VMAS step equals vmas.Environment.step, contacts and obstacle included."""

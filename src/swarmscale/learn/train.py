@@ -54,7 +54,8 @@ Speed: the learning step is the generic fused step of :mod:`swarmscale.learn.ste
 inductor with ``train.compile``, as are the target and acting forwards), the
 replay stores the graphs as neighbour indices, the target values of all
 gradient steps of one collected step are computed in one batched forward (the
-target network is constant between syncs), and VMAS's world is stepped
+target network is constant between syncs; scale-aware: one per sampled batch,
+so that each N compiles one target graph), and VMAS's world is stepped
 without the per-agent wrapper work (:class:`ForceSwarmEnv`).
 """
 
@@ -265,6 +266,32 @@ class Trainer:
         return q.argmax(dim=-1)
 
     # ------------------------------------------------------------------ learning
+    def _target_q(self, next_obs: Tensor, next_nbr: Tensor) -> Tensor:
+        """Q-values of the target networks on the next states of a run of sampled batches.
+
+        One swarm size: one forward over all the rows (its shape is the same all run
+        long). Several sizes (``train.n_agents_range``): one forward per batch of
+        ``batch_size`` rows. ``sample_many`` splits a call's batches over the sizes
+        at random, so a forward of all of a size's rows would meet a new shape for
+        every (N, batches of that N) pair, up to ``updates_per_step * num_envs`` per
+        N, and inductor compiles each one: a scale-aware job of the paper config
+        compiled 67 such graphs in its first 620 episodes, 8-14 s each on a cold
+        cache. Per batch, the target forward has one shape per N. The rows do not
+        interact: the Q-values are bitwise the same either way
+        (``tests/learn/test_train.py``).
+
+        Shapes:
+            next_obs: (S, R, N, n_obs); next_nbr: (S, R, N, kk) -> (S, R, N, n_actions),
+            R a multiple of batch_size
+        """
+        target = self.learner.target
+        if self.cfg.n_agents_range is None:
+            return self.learner.q_values(target, next_obs, next_nbr)
+        bs = self.cfg.batch_size
+        return torch.cat([self.learner.q_values(target, next_obs[:, i:i + bs],
+                                                next_nbr[:, i:i + bs])
+                          for i in range(0, next_obs.shape[1], bs)], dim=1)
+
     def learn(self, count: int) -> list[Tensor]:
         """Take ``count`` gradient steps per seed (once the buffer holds ``learning_starts``).
 
@@ -288,7 +315,7 @@ class Trainer:
                 # target constant until the next sync: one forward for the whole segment
                 next_obs = part.next_obs.transpose(0, 1).reshape(s_count, seg * bs, n, -1)
                 next_nbr = part.next_nbr.transpose(0, 1).reshape(s_count, seg * bs, n, -1)
-                next_q = self.learner.q_values(self.learner.target, next_obs, next_nbr)
+                next_q = self._target_q(next_obs, next_nbr)
                 y = td_target(part.rewards, next_q.view(s_count, seg, bs, n, -1).transpose(0, 1),
                               self.cfg.gamma)
                 uniforms = self.learner.draw_uniforms(seg, bs, n,
