@@ -26,6 +26,19 @@ def test_compiles_once_per_signature_and_matches_eager():
     assert len(f.cache) == 2
 
 
+def test_warns_once_when_signatures_keep_coming(caplog):
+    f = ShapeCompiled(_fn, "softmax", warn_after=2)
+    with caplog.at_level("WARNING", logger="swarmscale.learn.inductor"):
+        for rows in (2, 3):
+            f(*_inputs(rows, 4))
+        assert not caplog.records  # two signatures: within the limit
+        f(*_inputs(4, 4))
+        f(*_inputs(5, 4))
+    warnings = [r.getMessage() for r in caplog.records if r.levelname == "WARNING"]
+    assert len(warnings) == 1 and warnings[0].startswith("softmax: 3 input signatures")
+    assert "[(4, 4), (4, 4)]" in warnings[0]  # names the shapes of the signature that tipped it
+
+
 def test_codegen_key_error_is_retried_with_a_fresh_trace_without_outer_loop_fusion(monkeypatch):
     import torch._inductor as ti
     from torch._inductor.codegen.cpp import CppScheduling

@@ -41,14 +41,20 @@ class ShapeCompiled:
     Args:
         fn: ``fn(*tensors_or_None) -> tensor(s)``; no Python scalars among the inputs.
         name: For the log line of each compilation and for error messages.
+        warn_after: Log a warning once when more signatures than this have been
+            compiled. Every signature costs a compilation (about 1-30 s on a cold
+            cache), so a count that keeps growing means an input shape varies from
+            call to call, as the scale-aware target forward once did (up to 110
+            graphs; PERFORMANCE.md). A run of the paper config compiles 4 graphs, a
+            scale-aware run 23 Q forwards (acting, target and validation per N).
 
     Attributes:
         cache: Signature -> compiled callable (one entry per traced signature).
     """
 
-    def __init__(self, fn: Callable[..., Any], name: str):
+    def __init__(self, fn: Callable[..., Any], name: str, warn_after: int = 32):
         check_compiler()
-        self.fn, self.name = fn, name
+        self.fn, self.name, self.warn_after = fn, name, int(warn_after)
         self.cache: dict[tuple, Callable[..., Any]] = {}
 
     @staticmethod
@@ -100,8 +106,12 @@ class ShapeCompiled:
                 with _WithoutOuterLoopFusion():  # a fresh trace: the failed one is spent
                     compiled = trace_and_compile()
         self.cache[key] = compiled
-        log.info("compiled %s for %s in %.1f s", self.name,
-                 [k[0] for k in key if k is not None], time.perf_counter() - start)
+        shapes = [k[0] for k in key if k is not None]
+        log.info("compiled %s for %s in %.1f s", self.name, shapes, time.perf_counter() - start)
+        if len(self.cache) == self.warn_after + 1:
+            log.warning("%s: %d input signatures compiled, each a compilation of its own; an "
+                        "input shape probably varies from call to call (the latest: %s)",
+                        self.name, len(self.cache), shapes)
         return compiled
 
 
