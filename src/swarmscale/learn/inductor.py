@@ -45,8 +45,9 @@ class ShapeCompiled:
             compiled. Every signature costs a compilation (about 1-30 s on a cold
             cache), so a count that keeps growing means an input shape varies from
             call to call, as the scale-aware target forward once did (up to 110
-            graphs; PERFORMANCE.md). A run of the paper config compiles 4 graphs, a
-            scale-aware run 23 Q forwards (acting, target and validation per N).
+            graphs; PERFORMANCE.md). The count is per function: a run of the paper
+            config compiles 3 Q forwards and 1 gradient step, a scale-aware run
+            23 Q forwards (acting and target per N, and validation) and 11 steps.
 
     Attributes:
         cache: Signature -> compiled callable (one entry per traced signature).

@@ -313,6 +313,7 @@ class Trainer:
                 seg = c - j if period is None else min(c - j, period - self.grad_steps % period)
                 part = _slice(batch, j, j + seg)  # (seg, S, bs, ...)
                 # target constant until the next sync: one forward for the whole segment
+                # (several swarm sizes: one per batch, see _target_q)
                 next_obs = part.next_obs.transpose(0, 1).reshape(s_count, seg * bs, n, -1)
                 next_nbr = part.next_nbr.transpose(0, 1).reshape(s_count, seg * bs, n, -1)
                 next_q = self._target_q(next_obs, next_nbr)
