@@ -26,6 +26,27 @@ def test_compiles_once_per_signature_and_matches_eager():
     assert len(f.cache) == 2
 
 
+def test_graphs_get_a_cpp_wrapper_with_the_python_wrappers_values_bitwise(monkeypatch):
+    import torch._inductor as ti
+    import torch._inductor.config as inductor_config
+
+    real, wrapper = ti.compile, []
+
+    def spy(graph, inputs):
+        wrapper.append(inductor_config.cpp_wrapper)
+        return real(graph, inputs)
+
+    monkeypatch.setattr(ti, "compile", spy)
+    x, y = _inputs(6, 5)
+    with_cpp = ShapeCompiled(_fn, "softmax")(x, y)
+    monkeypatch.setattr(inductor, "CPP_WRAPPER", False)
+    with_python = ShapeCompiled(_fn, "softmax")(x, y)
+    assert wrapper == [True, False]  # the default is C++; the setting reaches inductor
+    assert inductor_config.cpp_wrapper is False  # patched for the compilation only
+    assert torch.equal(with_cpp, with_python)  # the same kernels: the same bits
+    torch.testing.assert_close(with_cpp, _fn(x, y))
+
+
 def test_warns_once_when_signatures_keep_coming(caplog):
     f = ShapeCompiled(_fn, "softmax", warn_after=2)
     with caplog.at_level("WARNING", logger="swarmscale.learn.inductor"):

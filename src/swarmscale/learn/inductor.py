@@ -12,6 +12,13 @@ handed to ``torch._inductor.compile``; calls then go straight to the compiled
 graph. In-place updates of inputs are applied by the compiled graph as in
 eager.
 
+The graph's wrapper (the code that allocates buffers, reinterprets views and
+calls the kernels and the aten matmuls in order) is generated in C++
+(inductor's ``cpp_wrapper``), not in Python: at these sizes the Python
+wrapper's per-buffer calls were about a quarter of a one-seed gradient step
+(0.35 ms of 1.2 ms). The kernels are the same, so are the values, bit for bit
+(docs/PERFORMANCE.md, *C++ graph wrappers*).
+
 This uses private torch APIs (``make_fx``, ``FakeTensorMode``, ``ShapeEnv``,
 ``torch._inductor.compile``), which is why ``pyproject.toml`` pins torch
 exactly. They are confined to this module.
@@ -32,7 +39,10 @@ from swarmscale.toolchain import check_compiler
 
 log = logging.getLogger(__name__)
 
-__all__ = ["ShapeCompiled"]
+__all__ = ["CPP_WRAPPER", "ShapeCompiled"]
+
+#: Generate each compiled graph's wrapper in C++ (inductor's ``cpp_wrapper``).
+CPP_WRAPPER = True
 
 
 class ShapeCompiled:
@@ -96,7 +106,8 @@ class ShapeCompiled:
                 graph = make_fx(bound)(*fakes)
             return inductor_compile(graph, fakes)
 
-        with torch.no_grad(), inductor_config.patch(compile_threads=1):  # a job owns 1 core
+        # a job owns 1 core; the wrapper in C++ (module docstring)
+        with torch.no_grad(), inductor_config.patch(compile_threads=1, cpp_wrapper=CPP_WRAPPER):
             try:
                 compiled = trace_and_compile()
             except Exception as err:  # only inductor's own codegen bug is retried
