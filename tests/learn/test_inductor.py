@@ -37,12 +37,13 @@ def test_graphs_get_a_cpp_wrapper_with_the_python_wrappers_values_bitwise(monkey
         return real(graph, inputs)
 
     monkeypatch.setattr(ti, "compile", spy)
+    ambient = inductor_config.cpp_wrapper
     x, y = _inputs(6, 5)
     with_cpp = ShapeCompiled(_fn, "softmax")(x, y)
     monkeypatch.setattr(inductor, "CPP_WRAPPER", False)
     with_python = ShapeCompiled(_fn, "softmax")(x, y)
     assert wrapper == [True, False]  # the default is C++; the setting reaches inductor
-    assert inductor_config.cpp_wrapper is False  # patched for the compilation only
+    assert inductor_config.cpp_wrapper is ambient  # patched for the compilation only
     assert torch.equal(with_cpp, with_python)  # the same kernels: the same bits
     torch.testing.assert_close(with_cpp, _fn(x, y))
 
