@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+import scipy.integrate
 import scipy.stats
 
 from swarmscale.analysis import stats
@@ -86,7 +87,9 @@ def test_shared_per_n_part_widens_the_trend_interval():
     assert with_part.estimate == pytest.approx(without.estimate)
 
 
-def test_two_sample_is_welch_without_episode_effects():
+def test_two_sample_is_welch_t_referred_to_behrens_fisher():
+    """Without episode effects the statistic is Welch's t; its p-value is the Behrens-Fisher
+    one (t_7 and t_2 parts weighted by their shares), checked by numerical integration."""
     rng = np.random.default_rng(1)
     a = rng.normal(1.0, 0.2, size=(8, 1))
     b = rng.normal(0.5, 0.4, size=(3, 1))
@@ -94,8 +97,32 @@ def test_two_sample_is_welch_without_episode_effects():
     welch = scipy.stats.ttest_ind(a.ravel(), b.ravel(), equal_var=False)
     assert res.estimate == pytest.approx(a.mean() - b.mean())
     assert res.t == pytest.approx(welch.statistic)
-    assert res.p_value() == pytest.approx(welch.pvalue)
-    assert res.n_seeds == (8, 3)
+    assert res.df == pytest.approx(welch.df)  # Satterthwaite, reported
+    assert res.n_seeds == (8, 3) and res.method == "generalized t"
+    v = np.array([tm.variance for tm in res.terms])
+    c = np.sqrt(v / v.sum())
+    assert [tm.df for tm in res.terms] == [7.0, 2.0]
+
+    def bf_sf(t):
+        f = lambda u: scipy.stats.t.pdf(u, 7) * scipy.stats.t.sf((t - c[0] * u) / c[1], 2)  # noqa: E731
+        return scipy.integrate.quad(f, -np.inf, np.inf, limit=200)[0]
+
+    assert res.p_value() == pytest.approx(2 * bf_sf(abs(res.t)), rel=2e-3)
+    assert res.p_value() > welch.pvalue  # conservative where Welch with ~2 df is not
+    lo, hi = res.ci(0.9)  # the interval inverts the same distribution
+    assert res.p_value("two-sided", mu=lo) == pytest.approx(0.1, rel=1e-3)
+    assert res.p_value("two-sided", mu=hi) == pytest.approx(0.1, rel=1e-3)
+
+
+def test_generalized_reference_is_student_t_with_one_part():
+    v = np.array([[0.1], [0.5], [0.3], [0.7]])
+    one = stats.crossed_mean(v)
+    assert one.method == "t"
+    assert one.p_value("greater") == pytest.approx(scipy.stats.t.sf(one.t, 3))
+    terms = (stats.VarianceTerm("seeds", 0.5, 3.0, 4),)
+    assert stats.generalized_sf(1.2, terms) == pytest.approx(scipy.stats.t.sf(1.2, 3))
+    with pytest.raises(ValueError, match="positive variance"):
+        stats.generalized_sf(1.0, (stats.VarianceTerm("seeds", 0.0, 3.0, 4),))
 
 
 def test_episode_effects_shared_by_two_policies_cancel():
@@ -105,16 +132,70 @@ def test_episode_effects_shared_by_two_policies_cancel():
     b = start + rng.normal(0, 0.01, size=(3, 32))
     res = stats.crossed_contrast([a, b])
     assert res.components["episodes"] < 1e-4
-    assert res.p_value("greater") < 1e-6
+    assert res.p_value("greater") < 1e-4
+
+
+def test_equivalence_p_is_two_one_sided_tests():
+    v = np.array([[0.01], [-0.02], [0.015], [0.0], [-0.005], [0.01]])
+    res = stats.crossed_mean(v)
+    m = 0.05
+    lower = scipy.stats.ttest_1samp(v.ravel(), -m, alternative="greater").pvalue
+    upper = scipy.stats.ttest_1samp(v.ravel(), m, alternative="less").pvalue
+    assert res.equivalence_p(m) == pytest.approx(max(lower, upper))
+    assert res.equivalence_p(m) < 0.05 < res.equivalence_p(0.005)
+    with pytest.raises(ValueError, match="margin"):
+        res.equivalence_p(0.0)
+
+
+def test_bootstrap_t_reads_p_and_ci_off_the_resampled_t():
+    rng = np.random.default_rng(3)
+    y = rng.normal(0.2, 0.3, size=(8, 32))
+    boot = stats.crossed_bootstrap(y, np.random.default_rng(0), n_boot=999)
+    plain = stats.crossed_mean(y)
+    assert (boot.estimate, boot.se) == (plain.estimate, plain.se)
+    assert boot.method == "bootstrap-t" and boot.min_p == pytest.approx(1e-3)
+    t = boot.t
+    want = (1 + np.sum(boot.null_t >= t)) / 1000
+    assert boot.p_value("greater") == pytest.approx(want)
+    assert boot.p_value("less") == pytest.approx((1 + np.sum(boot.null_t <= t)) / 1000)
+    lo, hi = boot.ci(0.9)
+    q = np.quantile(boot.null_t, [0.05, 0.95], method="inverted_cdf")
+    assert (lo, hi) == pytest.approx((boot.estimate - q[1] * boot.se,
+                                      boot.estimate - q[0] * boot.se))
+    # close to the t interval on normal data
+    assert (lo, hi) == pytest.approx(plain.ci(0.9), abs=0.02)
+    again = stats.crossed_bootstrap(y, np.random.default_rng(0), n_boot=999)
+    np.testing.assert_array_equal(again.null_t, boot.null_t)  # a seeded Generator: bit-identical
+
+
+def test_bootstrap_t_is_skewed_where_the_starts_are():
+    """Three starts fail for every seed: the resampled t has a long left tail (a low mean
+    comes with a small spread), so the lower p is larger than the symmetric t's."""
+    rng = np.random.default_rng(4)
+    c = np.where(np.arange(32) < 3, 1.0, 0.0) - 3 / 32
+    y = c[None, :] + rng.normal(0, 0.05, size=(8, 32))
+    boot = stats.crossed_bootstrap(y, np.random.default_rng(1), n_boot=1999)
+    assert scipy.stats.skew(boot.null_t) < -0.5
+    assert np.quantile(boot.null_t, 0.05) < scipy.stats.t.ppf(0.05, 31) - 0.3
 
 
 def test_seeds_needed_scales_the_seed_part():
+    terms = (stats.VarianceTerm("seeds", 0.01, 7.0, 8),)
     res = stats.CrossedResult(estimate=0.1, se=0.1, df=7, n_seeds=(8,), n_episodes=32,
-                              components={"seeds": 0.01, "episodes": 0.0, "shared_n": 0.0})
-    # allowed var (0.1 / (z_.95 + z_.8))^2 = 0.0016175; seed var per seed 0.08 -> 49.5 -> 50
-    assert res.seeds_needed(0.05) == 50
-    hopeless = stats.CrossedResult(0.1, 0.1, 7, (8,), 32, {"seeds": 0.0, "episodes": 0.01})
+                              components={"seeds": 0.01, "episodes": 0.0, "shared_n": 0.0},
+                              terms=terms)
+    # se(S) = sqrt(0.08 / S); power Phi(0.1 / se - t_{.95, S-1}) >= 0.8:
+    # S = 50: 2.500 < 0.8416 + 1.6766; S = 51: 2.525 >= 0.8416 + 1.6759
+    assert res.seeds_needed(0.05) == 51
+    assert res.seeds_needed(0.05, effect=0.2) < 20
+    assert res.power_at(0.1, 0.05, 51) >= 0.8 > res.power_at(0.1, 0.05, 50)
+    hopeless = stats.CrossedResult(0.1, 0.1, 7, (8,), 32, {"seeds": 0.0, "episodes": 0.01},
+                                   (stats.VarianceTerm("episodes", 0.01, 31.0),))
     assert hopeless.seeds_needed(0.05) is None
+    # equivalence: TOST at margin 0.1 with se(S) -> 2 Phi(0.1 / se - t_.95) - 1 >= 0.8
+    need = res.seeds_needed(0.05, equivalence_margin=0.1)
+    assert res.equivalence_power_at(0.1, 0.05, need) >= 0.8
+    assert res.equivalence_power_at(0.1, 0.05, need - 1) < 0.8
 
 
 # --------------------------------------------------------------------------- exact tests

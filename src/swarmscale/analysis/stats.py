@@ -13,13 +13,36 @@ starts from the same state for every seed, policy and swarm size, so an
 effect shared by all seeds at one start (or at one size) does not show in the
 spread between seeds and a plain t-test over seeds would be too sure of
 itself. The variance of a contrast therefore adds, by the method of moments,
-a seed part, an episode part and (for contrasts over N) a shared per-N part
-estimated from the lack of fit of the averaged curve, with Satterthwaite's
-degrees of freedom. Exact sign tests (:func:`sign_test`) serve the claims
-whose unit is one number per seed (learning onsets, per-seed trends over
-training); their smallest attainable p-value is ``0.5 ** n``
-(:func:`sign_test_floor`), which the claims layer turns into "underpowered by
-design" when it cannot reach the adjusted alpha.
+a seed part (one per group of independent seeds), an episode part and (for
+contrasts over N) a shared per-N part estimated from the lack of fit of the
+averaged curve.
+
+**Reference distribution.** The studentised contrast is referred to the
+*generalised* (fiducial) distribution of its variance components,
+``T = sum_k sqrt(v_k / V) t_{d_k}`` with independent t variates of each
+part's degrees of freedom: for two groups and no episode part it is the
+Behrens-Fisher distribution, and its p-value is the generalised p-value of
+Tsui and Weerahandi (1989). Unlike Satterthwaite's single df, which is
+liberal in the tail when a small group (3 seeds) holds most of the variance
+(4x the nominal rate at alpha = 0.005 in ``tests/analysis/test_calibration.py``),
+it is conservative for every variance ratio, and with one dominant part it is
+that part's t distribution. Satterthwaite's df is still reported (``df``) as
+the effective degrees of freedom.
+
+**Per-N means under skew** (:func:`crossed_bootstrap`): a few starts that
+fail for every seed, or overdispersed counts, make the mean of a seeds x
+episodes array skewed, and any t reference is liberal in one tail. The
+two-way (pigeonhole) bootstrap-t resamples seeds and episodes independently,
+studentises each resample by its own crossed standard error, and reads p-values
+and intervals off the resampled t.
+
+Exact sign tests (:func:`sign_test`) serve the claims whose unit is one
+number per seed (learning onsets, per-seed trends over training); their
+smallest attainable p-value is ``0.5 ** n`` (:func:`sign_test_floor`), which
+the claims layer turns into "underpowered by design" when it cannot reach the
+adjusted alpha. Rank-based and per-seed companions of every test live in
+:mod:`swarmscale.analysis.robust`, power planning in
+:mod:`swarmscale.analysis.power`.
 """
 
 from __future__ import annotations
@@ -32,6 +55,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import pandas as pd
+import scipy.optimize
+import scipy.special
 import scipy.stats
 
 logger = logging.getLogger(__name__)
@@ -43,6 +68,11 @@ __all__ = [
     "seed_episode_matrix",
     "crossed_contrast",
     "crossed_mean",
+    "crossed_bootstrap",
+    "crossed_bootstrap_per_size",
+    "generalized_sf",
+    "generalized_ppf",
+    "VarianceTerm",
     "linear_design",
     "slope_contrast",
     "sign_test",
@@ -84,6 +114,122 @@ class TestResult:
 
 
 @dataclass(frozen=True)
+class VarianceTerm:
+    """One part of a contrast's variance.
+
+    Attributes:
+        part: ``seeds``, ``episodes`` or ``shared_n``.
+        variance: Its contribution to the variance of the estimate.
+        df: Its degrees of freedom (``S - 1``, ``E - 1`` or the lack-of-fit df).
+        n: For a seed part, the number of seeds of its group (planning); else 0.
+    """
+
+    part: str
+    variance: float
+    df: float
+    n: int = 0
+
+
+_GEN_DRAWS = 8192
+_INV_CHI2: dict[tuple[float, ...], np.ndarray] = {}
+
+
+def _inv_chi2(dfs: tuple[float, ...]) -> np.ndarray:
+    """``d / chi2_d`` for each df of ``dfs`` at ``_GEN_DRAWS`` stratified quantiles: (K, M).
+
+    Latin-hypercube integration: each part's quantiles are exact strata, and a
+    fixed permutation per (slot, df) makes the parts independent of each other.
+    Nothing random at run time, so every p-value is bit-identical on rerun.
+    """
+    if dfs not in _INV_CHI2:
+        u = (np.arange(_GEN_DRAWS) + 0.5) / _GEN_DRAWS
+        rows = []
+        for slot, df in enumerate(dfs):
+            q = scipy.stats.chi2.ppf(u, df)
+            perm = np.random.default_rng([20251101, slot, int(round(df * 1000))]).permutation(
+                _GEN_DRAWS)
+            rows.append(df / q[perm])
+        _INV_CHI2[dfs] = np.vstack(rows)
+    return _INV_CHI2[dfs]
+
+
+def _gen_scale(terms: Sequence[VarianceTerm]) -> np.ndarray | float | None:
+    """Conditional SD of the generalised T per chi-square draw (a float with one t part).
+
+    Returns None when the variance is not positive; for a single finite-df part
+    the caller uses Student's t instead (returned as the df, negated, to say so).
+    """
+    parts = [tm for tm in terms if tm.variance > 0]
+    total = sum(tm.variance for tm in parts)
+    if not parts or not total > 0:
+        return None
+    finite = [tm for tm in parts if np.isfinite(tm.df)]
+    normal_share = sum(tm.variance for tm in parts if not np.isfinite(tm.df)) / total
+    if not finite:
+        return 1.0
+    w = np.array([tm.variance / total for tm in finite])
+    return np.sqrt(normal_share + w @ _inv_chi2(tuple(float(tm.df) for tm in finite)))
+
+
+def _single_t_df(terms: Sequence[VarianceTerm]) -> float | None:
+    parts = [tm for tm in terms if tm.variance > 0]
+    return float(parts[0].df) if len(parts) == 1 else None
+
+
+def generalized_sf(t: float, terms: Sequence[VarianceTerm]) -> float:
+    """terms: the variance parts of a contrast; ``P(T >= t)`` for ``T = sum_k c_k t_{d_k}``.
+
+    ``c_k = sqrt(v_k / V)``: the generalised (fiducial) reference distribution of
+    a studentised contrast whose variance ``V = sum_k v_k`` adds independent
+    mean squares with ``d_k`` degrees of freedom (Behrens-Fisher for two parts).
+    Conditionally on the mean squares ``T`` is normal with variance
+    ``sum_k c_k^2 d_k / chi2_{d_k}``, so ``P(T >= t)`` is the average of
+    ``Phi(-t / sqrt(.))`` over the chi-square draws (:func:`_inv_chi2`). With one
+    part it is Student's t with that part's df, exactly.
+    """
+    one = _single_t_df(terms)
+    if one is not None:
+        return float(scipy.stats.t.sf(t, one) if np.isfinite(one) else scipy.stats.norm.sf(t))
+    scale = _gen_scale(terms)
+    if scale is None:
+        raise ValueError("terms: need a positive variance")
+    return float(np.mean(scipy.special.ndtr(-t / scale)))
+
+
+def generalized_ppf(prob: float, terms: Sequence[VarianceTerm], start: float = 0.0) -> float:
+    """The ``prob`` quantile of :func:`generalized_sf`'s distribution (Newton's method)."""
+    one = _single_t_df(terms)
+    if one is not None:
+        return float(scipy.stats.t.ppf(prob, one) if np.isfinite(one)
+                     else scipy.stats.norm.ppf(prob))
+    scale = _gen_scale(terms)
+    if scale is None:
+        raise ValueError("terms: need a positive variance")
+    q = float(start)
+    for _ in range(50):
+        z = q / scale
+        cdf = float(np.mean(scipy.special.ndtr(z)))
+        pdf = float(np.mean(np.exp(-0.5 * z * z) / (math.sqrt(2 * math.pi) * scale)))
+        step = (cdf - prob) / pdf
+        q -= step
+        if abs(step) < 1e-10 * max(1.0, abs(q)):
+            break
+    return q
+
+
+def _nct_power(effect: float, se: np.ndarray, df: np.ndarray, alpha: float) -> np.ndarray:
+    """P(reject) of a one-sided t-test at ``alpha`` for a true ``effect`` >= 0 (vectorised)."""
+    finite = np.isfinite(df)
+    d = np.where(finite, df, 1.0)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ncp = np.where(se > 0, effect / np.where(se > 0, se, 1.0), np.inf)
+        t_pow = scipy.stats.nct.sf(scipy.stats.t.ppf(1 - alpha, d), d, np.minimum(ncp, 1e6))
+    z_pow = scipy.stats.norm.cdf(np.minimum(ncp, 1e6) - scipy.stats.norm.ppf(1 - alpha))
+    out = np.where(finite, t_pow, z_pow)
+    return np.where(se > 0, out, 1.0 if effect > 0 else 0.0)
+
+
+@dataclass(frozen=True)
 class CrossedResult:
     """A contrast over a seeds x episodes (x sizes) design, with its crossed variance.
 
@@ -91,12 +237,17 @@ class CrossedResult:
         estimate: The contrast averaged over seeds and episodes (for two
             groups: group a minus group b).
         se: Its standard error (square root of the method-of-moments variance).
-        df: Satterthwaite degrees of freedom of ``se``.
+        df: Satterthwaite's effective degrees of freedom of ``se`` (reported;
+            p-values use the generalised distribution of ``terms``).
         n_seeds: Seeds per group, e.g. ``(8,)`` or ``(3, 8)``.
         n_episodes: Episodes shared by every seed (and group).
         components: Variance of the estimate by source: ``seeds``,
             ``episodes`` and ``shared_n`` (the shared per-N part; 0 when
             not estimated or estimated negative).
+        terms: The variance parts with their degrees of freedom.
+        null_t: Sorted bootstrap-t draws ``(estimate* - estimate) / se*``
+            (:func:`crossed_bootstrap`); when given, p-values and intervals
+            come from them instead of the generalised t.
 
     """
 
@@ -106,55 +257,180 @@ class CrossedResult:
     n_seeds: tuple[int, ...]
     n_episodes: int
     components: dict[str, float] = field(default_factory=dict)
+    terms: tuple[VarianceTerm, ...] = ()
+    null_t: np.ndarray | None = field(default=None, compare=False, repr=False)
+
+    @property
+    def method(self) -> str:
+        """How p-values are computed: ``bootstrap-t``, ``generalized t`` or ``t``."""
+        if self.null_t is not None:
+            return "bootstrap-t"
+        return "generalized t" if len([t for t in self.terms if t.variance > 0]) > 1 else "t"
 
     @property
     def t(self) -> float:
         """The t statistic ``estimate / se`` (+-inf or 0 when se is 0)."""
-        if self.se > 0:
-            return self.estimate / self.se
-        return 0.0 if self.estimate == 0 else math.copysign(math.inf, self.estimate)
+        return self._t(0.0)
 
-    def p_value(self, alternative: str = "two-sided") -> float:
-        """P-value of ``estimate = 0`` against ``alternative`` (t with ``df``)."""
+    def _t(self, mu: float) -> float:
+        d = self.estimate - mu
+        if self.se > 0:
+            return d / self.se
+        return 0.0 if d == 0 else math.copysign(math.inf, d)
+
+    def _sf(self, t: float) -> float:
+        """P(T >= t) under the null of this result's reference distribution."""
+        if self.null_t is not None:
+            b = self.null_t.size
+            return float((1 + b - np.searchsorted(self.null_t, t, side="left")) / (b + 1))
+        if self.terms:
+            return generalized_sf(t, self.terms)
+        return float(scipy.stats.t.sf(t, self.df))
+
+    def _cdf(self, t: float) -> float:
+        """P(T <= t) under the null."""
+        if self.null_t is not None:
+            b = self.null_t.size
+            return float((1 + np.searchsorted(self.null_t, t, side="right")) / (b + 1))
+        return self._sf(-t)  # the generalised and t references are symmetric
+
+    @property
+    def min_p(self) -> float:
+        """The smallest one-sided p-value the reference can give (``1 / (B + 1)`` for B draws)."""
+        return 0.0 if self.null_t is None else 1.0 / (self.null_t.size + 1)
+
+    def p_value(self, alternative: str = "two-sided", mu: float = 0.0) -> float:
+        """P-value of ``estimate = mu`` against ``alternative``.
+
+        Args:
+            alternative: ``"two-sided"``, ``"less"`` or ``"greater"``.
+            mu: The value under the null hypothesis (an equivalence margin, say).
+        """
         _check_alternative(alternative)
-        t = self.t
+        t = self._t(mu)
         if not np.isfinite(t):  # zero variance: the sign decides exactly
             hit = {"greater": t > 0, "less": t < 0, "two-sided": True}[alternative]
             return 0.0 if hit else 1.0
         if self.se == 0:
             return 1.0
         if alternative == "greater":
-            return float(scipy.stats.t.sf(t, self.df))
+            return self._sf(t)
         if alternative == "less":
-            return float(scipy.stats.t.cdf(t, self.df))
-        return float(min(1.0, 2 * scipy.stats.t.sf(abs(t), self.df)))
+            return self._cdf(t)
+        return float(min(1.0, 2 * min(self._sf(t), self._cdf(t))))
+
+    def equivalence_p(self, margin: float) -> float:
+        """TOST p-value that the true contrast lies inside ``(-margin, margin)``.
+
+        Two one-sided tests: ``> -margin`` and ``< margin``; the larger p.
+        """
+        if not margin > 0:
+            raise ValueError(f"margin: must be > 0, got {margin}")
+        return max(self.p_value("greater", -margin), self.p_value("less", margin))
+
+    def _quantile(self, prob: float) -> float:
+        """The ``prob`` quantile of the null distribution of the studentised contrast."""
+        if self.null_t is not None:
+            return float(np.quantile(self.null_t, prob, method="inverted_cdf"))
+        if not self.terms:
+            return float(scipy.stats.t.ppf(prob, self.df) if np.isfinite(self.df)
+                         else scipy.stats.norm.ppf(prob))
+        start = float(scipy.stats.t.ppf(prob, self.df) if np.isfinite(self.df)
+                      else scipy.stats.norm.ppf(prob))
+        return generalized_ppf(prob, self.terms, start)
 
     def ci(self, level: float = 0.95) -> tuple[float, float]:
-        """Two-sided t-interval at ``level``, the inversion of :meth:`p_value`."""
+        """Two-sided interval at ``level``, the inversion of :meth:`p_value`."""
         if not 0.0 < level < 1.0:
             raise ValueError(f"level: must be in (0, 1), got {level}")
         if self.se == 0:
             return self.estimate, self.estimate
-        q = float(scipy.stats.t.ppf(0.5 + level / 2, self.df))
-        return self.estimate - q * self.se, self.estimate + q * self.se
+        lo_q, hi_q = self._quantile((1 - level) / 2), self._quantile((1 + level) / 2)
+        return self.estimate - hi_q * self.se, self.estimate - lo_q * self.se
 
-    def seeds_needed(self, alpha: float, power: float = 0.8) -> int | None:
-        """Seeds per group that would give ``power`` at ``alpha`` (one-sided) for this estimate.
+    def _planning(self, n_seeds: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(se, Satterthwaite df) with every group at each of ``n_seeds`` seeds (vectorised)."""
+        s = np.asarray(n_seeds, float)
+        if not self.terms:
+            return np.full(s.shape, self.se), np.full(s.shape, self.df)
+        var = np.zeros(s.shape)
+        den = np.zeros(s.shape)
+        for tm in self.terms:
+            scaled = tm.part == "seeds" and tm.n > 0
+            v = tm.variance * (tm.n / s if scaled else np.ones_like(s))
+            d = (s - 1) if scaled else np.full(s.shape, tm.df)
+            var = var + v
+            ok = (v > 0) & np.isfinite(d) & (d > 0)
+            den = den + np.where(ok, v * v / np.where(ok, d, 1.0), 0.0)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            df = np.where(den > 0, var * var / np.where(den > 0, den, 1.0), np.inf)
+        return np.sqrt(np.maximum(var, 0.0)), df
 
-        A planning figure, not a test: it scales the seed part of the variance
-        by ``n_seeds / S`` and keeps the episode and shared-N parts, with the
-        normal approximation. ``None`` when the estimate is 0 or no number of
-        seeds suffices (the episode and shared-N parts alone are too large).
+    def se_at(self, n_seeds: int) -> float:
+        """The standard error with every group at ``n_seeds`` seeds (a planning figure).
+
+        Each group's seed part scales by ``S_k / n_seeds``; the episode and
+        shared-N parts stay (the same episodes and sizes).
         """
-        if self.estimate == 0 or not np.isfinite(self.se):
+        return float(self._planning(np.array([n_seeds]))[0][0])
+
+    def power_at(self, effect: float, alpha: float, n_seeds: int | np.ndarray,
+                 two_sided: bool = False) -> float | np.ndarray:
+        """Approximate power to detect ``effect`` at ``alpha`` with ``n_seeds`` per group.
+
+        The noncentral t: ``P(T_{df(S), |effect| / se(S)} > t_{1 - alpha, df(S)})`` with
+        the seed parts scaled to ``S`` seeds (:meth:`se_at`) and Satterthwaite's df
+        at ``S``: a planning figure from the study's own variance components, not a test.
+        """
+        scalar = np.ndim(n_seeds) == 0
+        se, df = self._planning(np.atleast_1d(n_seeds))
+        a = alpha / 2 if two_sided else alpha
+        out = _nct_power(abs(effect), se, df, a)
+        return float(out[0]) if scalar else out
+
+    def equivalence_power_at(self, margin: float, alpha: float,
+                             n_seeds: int | np.ndarray) -> float | np.ndarray:
+        """Approximate TOST power at ``alpha`` when the true contrast is 0 (``n_seeds`` per group).
+
+        ``2 P(one one-sided test rejects) - 1``, each side a noncentral t at ``margin / se(S)``.
+        """
+        scalar = np.ndim(n_seeds) == 0
+        se, df = self._planning(np.atleast_1d(n_seeds))
+        out = np.maximum(0.0, 2 * _nct_power(margin, se, df, alpha) - 1)
+        return float(out[0]) if scalar else out
+
+    def seeds_needed(self, alpha: float, power: float = 0.8, effect: float | None = None,
+                     two_sided: bool = False, equivalence_margin: float | None = None,
+                     max_seeds: int = 1000) -> int | None:
+        """Seeds per group that would give ``power`` at ``alpha`` (a planning figure).
+
+        Args:
+            alpha: Level of the test (the family's strictest Holm step, say).
+            power: Wanted power.
+            effect: The effect to detect (the claim's stated smallest effect);
+                default this result's own estimate (which only restates its p-value).
+            two_sided: Whether the test is two-sided.
+            equivalence_margin: When given, the seeds a TOST inside this margin
+                needs when the true contrast is 0 (``effect`` is then ignored).
+            max_seeds: Search limit.
+
+        Returns:
+            The fewest seeds (>= 2) reaching ``power``, or ``None`` when no number
+            up to ``max_seeds`` does (the episode and shared-N parts alone are too
+            large) or the effect is 0.
+        """
+        if not np.isfinite(self.se):
             return None
-        need = (abs(self.estimate) / (scipy.stats.norm.ppf(1 - alpha)
-                                      + scipy.stats.norm.ppf(power))) ** 2  # allowed variance
-        fixed = self.components.get("episodes", 0.0) + self.components.get("shared_n", 0.0)
-        seed_var = self.components.get("seeds", 0.0) * max(self.n_seeds)
-        if need <= fixed:
-            return None
-        return max(2, math.ceil(seed_var / (need - fixed)))
+        grid = np.arange(2, max_seeds + 1)
+        if equivalence_margin is not None:
+            got = self.equivalence_power_at(equivalence_margin, alpha, grid)
+        else:
+            eff = self.estimate if effect is None else float(effect)
+            if eff == 0:
+                return None
+            got = self.power_at(eff, alpha, grid, two_sided)
+        hit = np.flatnonzero(np.asarray(got) >= power)
+        return int(grid[hit[0]]) if hit.size else None
 
 
 # --------------------------------------------------------------------------- checks
@@ -309,7 +585,9 @@ def crossed_contrast(
       seed and episode at one size, which no spread between seeds or
       episodes can show.
 
-    Satterthwaite's formula gives the degrees of freedom of the sum.
+    p-values and intervals refer the studentised estimate to the generalised
+    distribution of these parts (:func:`generalized_sf`); Satterthwaite's
+    formula gives the reported effective degrees of freedom.
 
     Args:
         groups: One array per group. 2-D arrays (n_seeds, n_episodes) are
@@ -342,7 +620,7 @@ def crossed_contrast(
          else _check_1d(contrast, "contrast", n_sizes))
     if c.size != n_sizes:
         raise ValueError(f"contrast: expected {n_sizes} weights, got {c.size}")
-    terms: list[tuple[float, float, float, str]] = []  # (coefficient, mean square, df, part)
+    terms: list[tuple[float, float, float, str, int]] = []  # (coef, mean square, df, part, n)
     b = [np.einsum("sje,j->se", y, c) for y in ys]  # (S_k, E)
     estimate = float(sum(wk * bk.mean() for wk, bk in zip(w, b, strict=True)))
     for wk, bk in zip(w, b, strict=True):
@@ -352,28 +630,31 @@ def crossed_contrast(
         rs = bk.mean(axis=1)
         ms_s = n_ep * float(np.sum((rs - rs.mean()) ** 2)) / (s - 1)
         if n_ep < 2:
-            terms.append((wk * wk / s, ms_s, s - 1, "seeds"))
+            terms.append((wk * wk / s, ms_s, s - 1, "seeds", s))
             continue
         # MS_seed / (S E) also holds the seed x episode part that the episode term
         # counts again; subtracting it (the unbiased form) put a negative term into
         # Satterthwaite's df and ran 8% false positives at 3 seeds. Counting it twice
         # costs ~1% of the variance when E = 32 and seeds differ at all.
-        terms.append((wk * wk / (s * n_ep), ms_s, s - 1, "seeds"))
+        terms.append((wk * wk / (s * n_ep), ms_s, s - 1, "seeds", s))
     if n_ep >= 2:
         delta = sum(wk * bk.mean(axis=0) for wk, bk in zip(w, b, strict=True))
-        terms.append((1.0 / n_ep, float(np.var(delta, ddof=1)), n_ep - 1, "episodes"))
+        terms.append((1.0 / n_ep, float(np.var(delta, ddof=1)), n_ep - 1, "episodes", 0))
     if design is not None:
-        terms += _shared_n_terms(ys, w, np.asarray(design, float), float(c @ c))
-    var = sum(k * ms for k, ms, _, _ in terms)
+        terms += [(*t, 0) for t in _shared_n_terms(ys, w, np.asarray(design, float),
+                                                   float(c @ c))]
+    var = sum(k * ms for k, ms, _, _, _ in terms)
     if not var > 0:
         var, df = 0.0, math.inf
     else:
-        den = sum((k * ms) ** 2 / d for k, ms, d, _ in terms if d > 0 and ms > 0)
+        den = sum((k * ms) ** 2 / d for k, ms, d, _, _ in terms if d > 0 and ms > 0)
         df = var * var / den if den > 0 else math.inf
-    parts = {p: float(sum(k * ms for k, ms, _, q in terms if q == p))
+    parts = {p: float(sum(k * ms for k, ms, _, q, _ in terms if q == p))
              for p in ("seeds", "episodes", "shared_n")}
+    vterms = tuple(VarianceTerm(q, float(k * ms), float(d), int(n))
+                   for k, ms, d, q, n in terms)
     return CrossedResult(estimate, math.sqrt(max(var, 0.0)), float(df),
-                         tuple(int(y.shape[0]) for y in ys), int(n_ep), parts)
+                         tuple(int(y.shape[0]) for y in ys), int(n_ep), parts, vterms)
 
 
 def _shared_n_terms(ys: list[np.ndarray], w: np.ndarray, design: np.ndarray,
@@ -405,6 +686,110 @@ def crossed_mean(y: np.ndarray) -> CrossedResult:
     Shorthand for :func:`crossed_contrast` of one group at one size.
     """
     return crossed_contrast([np.asarray(y, float)])
+
+
+def _crossed_se_batch(y: np.ndarray) -> np.ndarray:
+    """y: array (B, S, E); the crossed standard error of each resample's mean (one group).
+
+    The same arithmetic as :func:`crossed_contrast` for one group at one size:
+    ``var(seed means) / S + var(episode means) / E``.
+    """
+    _, s, e = y.shape
+    var = np.zeros(y.shape[0])
+    if s >= 2:
+        var = var + y.mean(axis=2).var(axis=1, ddof=1) / s
+    if e >= 2:
+        var = var + y.mean(axis=1).var(axis=1, ddof=1) / e
+    return np.sqrt(var)
+
+
+SE_FLOOR = 0.5
+"""Each bootstrap resample's standard error is at least this share of the sample's."""
+
+
+def crossed_bootstrap(y: np.ndarray, rng: np.random.Generator, n_boot: int = 2000,
+                      contrast: np.ndarray | None = None) -> CrossedResult:
+    """y: array (n_seeds, n_episodes) or (n_seeds, n_sizes, n_episodes); two-way bootstrap-t.
+
+    The mean (or ``contrast`` over sizes) of one group, with p-values and
+    intervals from the pigeonhole bootstrap-t: each resample draws seeds and
+    episodes independently with replacement (rows and columns of the crossed
+    array, so the pairing of every seed with every start is kept), and is
+    studentised by its own crossed standard error (floored at ``SE_FLOOR`` times
+    the sample's, so that a resample of sparse counts that misses every non-zero
+    cell gives a finite t). A skewed mean (a few starts that fail for every seed,
+    overdispersed counts) then gets a skewed null distribution instead of a
+    symmetric t. The point estimate, standard error, df and parts are
+    :func:`crossed_contrast`'s.
+
+    Args:
+        y: One group's values; for a paired comparison, the per-episode difference.
+        rng: Source of the resampling.
+        n_boot: Resamples; the smallest one-sided p is ``1 / (n_boot + 1)``.
+        contrast: Weights over sizes (n_sizes,) for a 3-D ``y``; default the mean.
+
+    Returns:
+        A :class:`CrossedResult` with ``null_t`` set.
+
+    Raises:
+        ValueError: On bad shapes or NaN (as :func:`crossed_contrast`).
+
+    Shapes:
+        y: (S, E) or (S, J, E); contrast: (J,).
+    """
+    if int(n_boot) < 1:
+        raise ValueError(f"n_boot: must be >= 1, got {n_boot}")
+    (a,) = _groups([y])
+    base = crossed_contrast([a], contrast)
+    c = (np.full(a.shape[1], 1.0 / a.shape[1]) if contrast is None
+         else np.asarray(contrast, float))
+    b = np.einsum("sje,j->se", a, c)  # (S, E)
+    s, e = b.shape
+    if base.se == 0:
+        return base
+    si = rng.integers(0, s, size=(int(n_boot), s))
+    ei = rng.integers(0, e, size=(int(n_boot), e))
+    rs = b[si[:, :, None], ei[:, None, :]]  # (B, S, E)
+    num = rs.mean(axis=(1, 2)) - base.estimate
+    # A resample that misses every non-zero cell of sparse counts has se* = 0 and an
+    # infinite t*; flooring se* at half the sample's own se keeps such resamples finite
+    # (they made the test powerless on near-zero counts) and leaves the others as they are.
+    se = np.maximum(_crossed_se_batch(rs), SE_FLOOR * base.se)
+    tb = num / se
+    return CrossedResult(base.estimate, base.se, base.df, base.n_seeds, base.n_episodes,
+                         base.components, base.terms, np.sort(tb))
+
+
+def crossed_bootstrap_per_size(y: np.ndarray, rng: np.random.Generator,
+                               n_boot: int = 2000) -> list[CrossedResult]:
+    """y: array (n_seeds, n_sizes, n_episodes); :func:`crossed_bootstrap` of each size's mean.
+
+    The same resampled seeds and episodes serve every size (each size's p-value is
+    a valid bootstrap-t p on its own; sharing the draws only correlates them, as
+    the sizes are), so one call does the work of ``n_sizes``.
+
+    Shapes:
+        y: (S, J, E) -> a list of J results.
+    """
+    if int(n_boot) < 1:
+        raise ValueError(f"n_boot: must be >= 1, got {n_boot}")
+    (a,) = _groups([y])
+    s, j, e = a.shape
+    si = rng.integers(0, s, size=(int(n_boot), s))
+    ei = rng.integers(0, e, size=(int(n_boot), e))
+    out = []
+    for k in range(j):
+        b = a[:, k, :]
+        base = crossed_contrast([b])
+        if base.se == 0:
+            out.append(base)
+            continue
+        rs = b[si[:, :, None], ei[:, None, :]]
+        se = np.maximum(_crossed_se_batch(rs), SE_FLOOR * base.se)
+        tb = (rs.mean(axis=(1, 2)) - base.estimate) / se
+        out.append(CrossedResult(base.estimate, base.se, base.df, base.n_seeds,
+                                 base.n_episodes, base.components, base.terms, np.sort(tb)))
+    return out
 
 
 # --------------------------------------------------------------------------- exact tests
