@@ -19,8 +19,17 @@
 #   sizes      zero_shot (every evaluated N > N_train) | all | explicit list of N
 #   require    per_n only: all_sizes (the claim must hold at every N; intersection-union,
 #              no adjustment across N) | any_size (Holm across N)
-#   controls   geometry: add the greedy baseline as a negative control and the paired
-#              difference variant - greedy (claims about change with N)
+#   controls   geometry: add the greedy baseline as a negative control, the paired
+#              difference variant - greedy, and an equivalence row (two one-sided tests
+#              that the difference lies inside +-margin); claims about change with N
+#   margin     with controls: the equivalence margin of the difference, in the effect's
+#              units, and margin_reason: the physical size it is (never fitted to data)
+#   min_effect the smallest effect worth detecting, in the effect's units (a late / mid
+#              ratio for variability_shrinks), and min_effect_reason; seeds_needed is the
+#              seeds for power 0.8 at it (learning_onset: its band is the stated effect)
+#   kind       observation (the paper's words about a curve) | inference (what the paper
+#              concludes from it, tested where the confound cannot act); inference: the id
+#              of the row that tests an observation's inference
 #   figures    the figures that illustrate the claim (names of
 #              swarmscale.analysis.figures.registry.FIGURES); each figure's caption
 #              lists the verdicts of the claims that name it
@@ -28,11 +37,36 @@
 # crossed, see swarmscale.analysis.stats.crossed_contrast); the deterministic greedy baseline
 # has only its episodes.
 # Verdicts of a claim row: reproduced (significant in the paper's direction after Holm in
-# its family, and not explained by the crowding control); explained by geometry (it holds,
-# greedy shows it too, the paired difference does not); not reproduced (significant in
+# its family; with controls, the paired difference to greedy is significant too: beyond
+# geometry); explained by geometry (it holds, greedy shows it, and the difference is
+# equivalent to 0 within the margin); less than geometry (it holds, but the difference is
+# significant the other way); geometry not ruled out (it holds, the difference is neither
+# significant nor equivalent, or the control is missing); not reproduced (significant in
 # the opposite direction after the same Holm step); underpowered by design (the test's
 # smallest attainable p exceeds alpha / family size); inconclusive; not tested (the data
 # lack the variant, table, column or sizes; the reason is given).
+#
+# Margins and smallest effects in metres per agent are one physical size: half the rise
+# per agent of the packing floor (the least mean goal distance N discs of radius 0.05 m
+# can have, swarmscale.analysis.packing) over N = 15..30, 0.0038 m/agent, so 0.0019. A
+# policy-made trend smaller than half of what pure crowding makes is geometry-sized;
+# tests/analysis/test_claims.py recomputes it from packing.py.
+
+# Seeds whose training diverged: flagged in every row that holds them (never dropped),
+# and the verdicts recomputed without them (verdict_without_flagged).
+diverged_seeds:
+  metric: terminal_distance
+  sizes: train               # at N_train: the distribution the seed was trained on
+  threshold: 3.5             # modified z-score (Iglewicz and Hoaglin 1993)
+  min_gap: 0.3               # and at least three goal radii (0.3 m) from the median seed
+  direction: greater         # ending farther from the goal is worse
+  reason: >-
+    A seed that ends far from the goal at the very swarm size it was trained on did not
+    learn the task (its run diverged), whatever it does at other sizes. The modified
+    z-score (median and MAD, so the seed cannot hide itself in the spread it makes) above
+    3.5 is Iglewicz and Hoaglin's outlier rule; the 0.3 m floor (three goal radii) keeps
+    a merely worse seed of a right-skewed spread (seeds that agree to a few centimetres,
+    one 0.2 m behind) from reading as a diverged one.
 
 defaults:
   alpha: 0.05
@@ -60,6 +94,8 @@ claims:
     alternative: one-sided
     direction: less              # DGQL ends closer to the goal than random actions
     require: all_sizes           # the claim holds only if it holds at every N
+    min_effect: 0.1              # m
+    min_effect_reason: one goal radius (0.1 m); a smaller gain over random is not "functional"
 
   - id: a2_functional_vs_start
     figures: [fig5_scaling]
@@ -77,6 +113,8 @@ claims:
     alternative: one-sided
     direction: less
     require: all_sizes
+    min_effect: 0.1              # m
+    min_effect_reason: one goal radius (0.1 m) closer than the start
 
   # ---------------------------------------------------------------- (b) monotone degradation
   - id: b_distance_increases_with_n
@@ -96,6 +134,10 @@ claims:
     test: trend_over_n           # OLS slope on N, crossed seeds x episodes variance + shared per-N part
     controls: geometry           # the packing floor of N discs rises with N for any policy
     direction: greater
+    margin: 0.0019               # m per agent
+    margin_reason: half the packing floor's rise per agent (0.0038 m/agent over N = 15..30)
+    min_effect: 0.0019           # m per agent
+    min_effect_reason: the margin; a policy-made slope of half the packing floor's
 
   # ---------------------------------------------------------------- (c) near-zero collisions
   # "Near zero": mean obstacle collisions per episode below the threshold at every N
@@ -120,6 +162,8 @@ claims:
     direction: less
     require: all_sizes
     verdict_basis: true
+    min_effect: 0.5              # agent-steps per episode
+    min_effect_reason: half the "near zero" threshold of one agent-step per episode
 
   - id: c2_near_zero_paper_count
     figures: [fig5_scaling]
@@ -137,6 +181,8 @@ claims:
     direction: less
     require: all_sizes
     verdict_basis: false
+    min_effect: 0.5
+    min_effect_reason: half the "near zero" threshold of one agent-step per episode
 
   # ---------------------------------------------------------------- (d) acceleration beyond 2 x N_train
   - id: d_degradation_accelerates
@@ -159,6 +205,12 @@ claims:
       A knot fitted to the data would make the test anticonservative.
     controls: geometry
     direction: greater
+    margin: 0.0019               # m per agent (slope change at the knot)
+    margin_reason: >-
+      a slope change of half the packing floor's rise per agent (0.0038 m/agent): an
+      acceleration smaller than that is crowding-sized
+    min_effect: 0.0019
+    min_effect_reason: the margin
 
   # ---------------------------------------------------------------- (e) training
   # Onset per seed from the greedy validation return (fixed validation starts, so
@@ -209,6 +261,8 @@ claims:
   - id: e3_return_increases
     figures: [fig4_training]
     family: e34_trends
+    kind: observation
+    inference: e34_effective_learning
     text: >-
       "In both tasks, a clear downward trend in the average loss and a corresponding
       upward trend in the cumulative reward are observed, which indicates effective
@@ -219,10 +273,14 @@ claims:
     metric: collective_return
     test: trend_over_episodes    # per-seed Spearman rho vs episode, exact sign test over seeds
     direction: greater
+    min_effect: 0.3              # Spearman rho
+    min_effect_reason: a moderate monotone trend (rho 0.3) per seed
 
   - id: e4_loss_decreases
     figures: [fig4_training]
     family: e34_trends
+    kind: observation
+    inference: e34_effective_learning
     text: >-
       "In both tasks, a clear downward trend in the average loss ... [is] observed"
       (loss part)
@@ -232,6 +290,27 @@ claims:
     metric: td_loss
     test: trend_over_episodes
     direction: less
+    min_effect: 0.3
+    min_effect_reason: a moderate monotone trend (rho 0.3) per seed
+
+  - id: e34_effective_learning
+    figures: [fig4_training]
+    family: e34_inference
+    kind: inference
+    text: >-
+      "... which indicates effective learning" (the inference the paper draws from e3 and
+      e4). The training return rises as epsilon falls whether or not the policy improves,
+      and the TD loss moves with the data it is fitted on, so the inference is tested on
+      the greedy validation return from fixed validation starts, which epsilon cannot move:
+      per seed, its Spearman rho with the training episode.
+    source: Section 5.3.1; Figure 4
+    tasks: [go_to_position, obstacle_avoidance]
+    table: train
+    metric: val_return
+    test: trend_over_episodes
+    direction: greater
+    min_effect: 0.3
+    min_effect_reason: a moderate monotone improvement (rho 0.3) of the greedy policy per seed
 
   - id: e5_obstacle_variability_shrinks
     figures: [fig4_training]
@@ -241,7 +320,8 @@ claims:
       particularly during the mid-training phase ... Nonetheless, the eventual
       reduction in standard deviation indicates that the model learns to balance
       these competing objectives effectively." Tested on the greedy validation return
-      (falling epsilon cannot shrink it), per seed: detrended SD late vs mid-training.
+      (falling epsilon cannot shrink it), per seed: the robust SD of its first differences
+      (a learning step or a drift inside a window does not count) late vs mid-training.
     source: Section 5.3.1; Figure 4
     tasks: [obstacle_avoidance]
     table: train
@@ -250,6 +330,8 @@ claims:
     mid_window: [0.4, 0.6]       # fraction of the validation points
     late_window: [0.8, 1.0]      # same length as mid_window
     direction: less
+    min_effect: 0.67             # late / mid variability ratio
+    min_effect_reason: a third less point-to-point variability late than mid-training
 
   # ---------------------------------------------------------------- (f) wider berth
   - id: f_wider_berth_to_obstacle
@@ -268,6 +350,10 @@ claims:
     test: trend_over_n
     controls: geometry           # a wider start grid passes the obstacle farther out by itself
     direction: greater
+    margin: 0.0019               # m per agent
+    margin_reason: half the packing floor's rise per agent (0.0038 m/agent over N = 15..30)
+    min_effect: 0.0019
+    min_effect_reason: the margin
 
   # ---------------------------------------------------------------- (g) dispersion
   # Raw dispersion (mean distance to the centroid at the last step) is what the KDE
@@ -289,6 +375,12 @@ claims:
     test: trend_over_n
     controls: geometry
     direction: greater
+    margin: 0.0019               # m per agent
+    margin_reason: >-
+      half the packing's rise per agent (the mean centroid distance of the densest packing
+      of N discs rises 0.0038 m/agent over N = 15..30, like the packing floor)
+    min_effect: 0.0019
+    min_effect_reason: the margin
 
   - id: g2_more_dispersed_per_sqrt_n
     figures: [fig6_kde]
@@ -304,6 +396,10 @@ claims:
     test: trend_over_n
     controls: geometry
     direction: greater
+    margin: 0.0004               # m / sqrt(agent) per agent
+    margin_reason: g1's margin per sqrt(N) at the middle of the range, 0.0019 / sqrt(22.5)
+    min_effect: 0.0004
+    min_effect_reason: the margin
 
   # ---------------------------------------------------------------- (h, i) beyond the paper
   - id: h1_dgql_vs_greedy
@@ -322,6 +418,8 @@ claims:
     alternative: two-sided
     direction: less
     require: all_sizes
+    min_effect: 0.1              # m
+    min_effect_reason: one goal radius (0.1 m)
 
   - id: h2_dgql_vs_mlp
     figures: [fig_zero_shot]
@@ -341,6 +439,8 @@ claims:
     alternative: two-sided
     direction: less
     require: all_sizes
+    min_effect: 0.1              # m
+    min_effect_reason: one goal radius (0.1 m)
 
   - id: i_receptive_field_limits_scaling
     figures: [fig_ablation]
@@ -357,3 +457,5 @@ claims:
     test: slope_vs_variants
     variants: [k8, layers2, layers3]  # ablation variants (config ablations.groups); absent ones are skipped
     direction: less              # the variant's slope is smaller than dgql's
+    min_effect: 0.0019           # m per agent
+    min_effect_reason: half the packing floor's rise per agent (0.0038 m/agent)

@@ -8,7 +8,7 @@ import pytest
 import yaml
 from _synthetic import eval_table, train_table
 
-from swarmscale.analysis import claim_tests, claims
+from swarmscale.analysis import claims
 
 CLAIMS_YAML = Path(__file__).resolve().parents[2] / "config" / "claims.yaml"
 
@@ -180,7 +180,10 @@ def test_families_holm_within_claim(planted):
     tested = s.dropna(subset=["p_value"])
     assert (tested["p_adjusted"] >= tested["p_value"] - 1e-15).all()
     b = tested[tested["family"] == "b_degradation"]
-    assert (b["family_size"] == len(b)).all() and len(b) == 6  # 2 tasks x 3 roles
+    effect_rows = b[b["role"] != "equivalence"]
+    assert (effect_rows["family_size"] == 6).all() and len(effect_rows) == 6  # 2 tasks x 3 roles
+    eq = b[b["role"] == "equivalence"]  # Holm over the family's equivalence rows on their own
+    assert len(eq) == 2 and (eq["family_size"] == 2).all()
     explo = tested[tested["family"] == "exploratory"]
     assert set(explo["claim_id"]) == {"h1_dgql_vs_greedy"}  # mlp and k8 are absent here
 
@@ -265,27 +268,233 @@ def test_metrics_doc_lists_the_claims_columns_in_order():
     assert _doc_columns("`claims_detail.parquet`") == claims.DETAIL_COLUMNS
 
 
-def test_reproduced_but_control_missing_says_so():
+def test_reproduced_but_control_missing_is_geometry_not_ruled_out():
     ev = eval_table()
     ev = ev[ev["variant"] != "greedy"]
     s, _ = claims.evaluate_claims(_only("b_distance_increases_with_n"), {"eval": ev})
     s = s.set_index(["claim_id", "task", "role"])
     row = s.loc[("b_distance_increases_with_n", "go_to_position", "claim")]
-    assert row["verdict"] == "reproduced" and "geometry is not ruled out" in row["detail"]
+    assert row["outcome"] == "effect in the claim's direction"
+    assert row["verdict"] == "geometry not ruled out"
+    assert "could not run in full" in row["detail"]
     assert s.loc[("b_distance_increases_with_n", "go_to_position", "negative control"),
+                 "outcome"] == "not tested"
+    assert s.loc[("b_distance_increases_with_n", "go_to_position", "equivalence"),
                  "outcome"] == "not tested"
 
 
-@pytest.mark.parametrize("control_p,diff_p,want", [
-    (0.001, 0.5, "explained by geometry"),
-    (0.03, 0.5, "explained by geometry"),  # the control counts at the unadjusted alpha
-    (0.3, 0.5, "reproduced"),               # greedy does not show it
-    (0.001, 0.001, "reproduced"),           # beyond geometry: the difference shows it
+@pytest.mark.parametrize("control,same,opposite,equivalent,want", [
+    (True, False, False, True, "explained by geometry"),
+    (False, False, False, True, "geometry not ruled out"),   # greedy does not show it
+    (True, False, False, False, "geometry not ruled out"),   # neither significant nor equal
+    (True, True, False, False, "reproduced"),                # beyond geometry
+    (False, True, False, False, "reproduced"),               # the difference alone decides
+    (True, False, True, False, "less than geometry"),
+    (True, False, True, True, "explained by geometry"),      # smaller, but inside the margin
+    (None, None, None, None, "geometry not ruled out"),      # no control data
 ])
-def test_crowding_control_combination(control_p, diff_p, want):
-    out = claim_tests.Outcome(3.0, 7.0, 0.001, 0.9, 0.1, 0.05, 0.15, "slope", "seeds", 8, "")
-    rec = dict(alpha=0.05, p_adjusted=0.003, p_opposite_adjusted=1.0, _floor_blocks=False,
-               _alpha_family=0.05 / 6, family_size=6, _has_controls=True)
-    control = dict(p_value=control_p, p_adjusted=min(1.0, 3 * control_p))
-    difference = dict(p_value=diff_p, p_adjusted=min(1.0, 2 * diff_p))
-    assert claims._verdict(rec, out, control, difference)[0] == want
+def test_geometry_verdict_table(control, same, opposite, equivalent, want):
+    assert claims.geometry_verdict(control, same, opposite, equivalent) == want
+
+
+def _with_seed_slopes(ev, sd, rng_seed=7):
+    """dgql seeds that each degrade at their own rate (N(0, sd) per agent on top)."""
+    ev = ev.copy()
+    rng = np.random.default_rng(rng_seed)
+    dg = ev["variant"] == "dgql"
+    for _key, idx in ev[dg].groupby(["task", "seed"]).groups.items():
+        ev.loc[idx, "terminal_distance"] += rng.normal(0, sd) * (ev.loc[idx, "n_agents"] - 20)
+    return ev
+
+
+def test_less_than_geometry_and_geometry_not_ruled_out():
+    """Greedy degrades faster than dgql: 'less than geometry'. The same slope as greedy with
+    seeds that disagree: neither significant nor equivalent, 'geometry not ruled out', with
+    the seeds either outcome needs."""
+    steep = eval_table(greedy_slope=0.08)  # dgql: 0.01 per agent (+0.03 beyond 20)
+    s, _ = claims.evaluate_claims(_only("b_distance_increases_with_n"), {"eval": steep})
+    s = s.set_index(["claim_id", "task", "role"])
+    key = ("b_distance_increases_with_n", "go_to_position")
+    assert s.loc[(*key, "claim"), "verdict"] == "less than geometry"
+    assert s.loc[(*key, "difference"), "outcome"] == "effect in the opposite direction"
+    assert "greedy baseline shows more" in s.loc[(*key, "claim"), "detail"]
+
+    same = _with_seed_slopes(eval_table(greedy_slope=0.0178, trend=True), sd=0.01)
+    s, _ = claims.evaluate_claims(_only("b_distance_increases_with_n"), {"eval": same})
+    s = s.set_index(["claim_id", "task", "role"])
+    row = s.loc[(*key, "claim")]
+    assert row["outcome"] == "effect in the claim's direction"
+    assert row["verdict"] == "geometry not ruled out"
+    assert s.loc[(*key, "difference"), "outcome"] == "no significant effect"
+    assert s.loc[(*key, "equivalence"), "outcome"] == "not shown equivalent"
+    assert "would show equivalence" in row["detail"] and "would detect a difference" in row[
+        "detail"]
+    eq = s.loc[(*key, "equivalence")]
+    assert eq["margin"] == pytest.approx(0.0019) and eq["reference"].startswith("+-0.0019")
+    # the planted hinge is a shared per-N wiggle around a line: no number of seeds makes the
+    # slope of the difference that precise, and the row says so rather than inventing one
+    assert pd.isna(eq["seeds_needed"]) or eq["seeds_needed"] > 4
+
+
+def test_explained_by_geometry_needs_equivalence(planted):
+    """The planted obstacle distance follows the geometry: the difference is equivalent to 0
+    within the margin (its 90% interval inside +-margin), so the verdict is a finding."""
+    summary, _ = planted
+    eq = summary.loc[("f_wider_berth_to_obstacle", "obstacle_avoidance", "equivalence")]
+    assert eq["outcome"] == "equivalent within the margin"
+    assert -eq["margin"] < eq["effect_ci_low"] < eq["effect_ci_high"] < eq["margin"]
+    assert eq["p_value"] < 0.05 and np.isnan(eq["p_opposite"])
+    # with a margin too small for the data, the same rows are no longer a finding
+    doc = _only("f_wider_berth_to_obstacle")
+    doc["claims"][0]["margin"] = 1e-6
+    s, _ = claims.evaluate_claims(doc, {"eval": eval_table()})
+    row = s.set_index("role").loc["claim"]
+    assert row["verdict"] == "geometry not ruled out"
+
+
+def test_margins_are_half_the_packing_floor_rise():
+    """The stated margins are the physical size their reason names, recomputed here."""
+    from swarmscale.analysis.packing import packing_floor
+    sizes = np.arange(15, 31)
+    floor = np.array([packing_floor(int(n), 0.05) for n in sizes])
+    rise = np.polyfit(sizes, floor, 1)[0]  # 0.0038 m per agent
+    loaded = {c["id"]: c for c in claims.load_claims(CLAIMS_YAML)}
+    for cid in ("b_distance_increases_with_n", "d_degradation_accelerates",
+                "f_wider_berth_to_obstacle", "g1_more_dispersed_raw"):
+        assert loaded[cid]["margin"] == pytest.approx(rise / 2, abs=5e-5), cid
+        assert "packing" in loaded[cid]["margin_reason"]
+    assert loaded["g2_more_dispersed_per_sqrt_n"]["margin"] == pytest.approx(
+        rise / 2 / np.sqrt(22.5), abs=5e-5)
+    for c in loaded.values():
+        if c["test"] != "learning_onset":
+            assert c["min_effect"] > 0 and c["min_effect_reason"], c["id"]
+
+
+def test_missing_margin_or_min_effect_is_named():
+    base = dict(id="b", text="t", tasks=["go_to_position"], table="eval", metric="m",
+                test="trend_over_n", direction="greater")
+    with pytest.raises(ValueError, match=r"claims\[b\]\.min_effect"):
+        claims.normalise_claims({"claims": [base]})
+    ok = dict(base, min_effect=0.01, min_effect_reason="r")
+    with pytest.raises(ValueError, match=r"claims\[b\]\.margin: required"):
+        claims.normalise_claims({"claims": [dict(ok, controls="geometry")]})
+    with pytest.raises(ValueError, match=r"claims\[b\]\.margin: expected a number > 0"):
+        claims.normalise_claims({"claims": [dict(ok, controls="geometry", margin=-1,
+                                                 margin_reason="r")]})
+    with pytest.raises(ValueError, match="only claims with controls"):
+        claims.normalise_claims({"claims": [dict(ok, margin=0.01)]})
+    with pytest.raises(ValueError, match=r"diverged_seeds\.reason"):
+        claims.normalise_claims({"claims": [ok], "diverged_seeds": {"metric": "m",
+                                                                   "threshold": 3.5}})
+    with pytest.raises(ValueError, match=r"diverged_seeds\.sizes"):
+        claims.normalise_claims({"claims": [ok], "diverged_seeds": {
+            "metric": "m", "threshold": 3.5, "reason": "r", "sizes": "some"}})
+
+
+def _diverged(ev, seed=3, by=1.0):
+    """dgql seed ``seed`` ends ``by`` m farther from the goal at every N (its run diverged)."""
+    ev = ev.copy()
+    bad = (ev["variant"] == "dgql") & (ev["seed"] == seed)
+    ev.loc[bad, "terminal_distance"] += by
+    return ev
+
+
+def test_a_diverged_seed_is_flagged_kept_and_its_weight_shown():
+    seeds = tuple(range(8))
+    ev = _diverged(eval_table(seeds=seeds, variants={"dgql": seeds, "random": seeds,
+                                                     "greedy": seeds}))
+    tables = {"eval": ev, "train": train_table(seeds=seeds)}
+    s, _ = claims.evaluate_claims(CLAIMS_YAML, tables)
+    s = s.set_index(["claim_id", "task", "role"])
+    a1 = s.loc[("a1_functional_vs_random", "go_to_position", "claim")]
+    assert a1["flagged_seeds"] == "dgql: 3"
+    assert a1["n_units"] == 8  # kept: no seed is dropped
+    assert "flagged as diverged" in a1["detail"]
+    assert isinstance(a1["verdict_without_flagged"], str)
+    ctrl = s.loc[("b_distance_increases_with_n", "go_to_position", "negative control")]
+    assert ctrl["flagged_seeds"] == ""  # greedy has no training seeds
+    # training claims carry the same flag (the run diverged)
+    assert s.loc[("e3_return_increases", "go_to_position", "claim"), "flagged_seeds"] == \
+        "dgql: 3"
+    # a run where every seed agrees flags none, and leaves verdict_without_flagged empty
+    clean, _ = claims.evaluate_claims(CLAIMS_YAML, {"eval": eval_table(seeds=seeds, variants={
+        "dgql": seeds, "random": seeds, "greedy": seeds})})
+    assert (clean["flagged_seeds"] == "").all() and clean["verdict_without_flagged"].isna().all()
+
+
+def test_robust_companion_shows_when_one_seed_decides():
+    """Seven seeds end far closer than random, one diverged seed ends 4 m farther at every N:
+    its spread swamps the crossed mean (inconclusive), while the per-seed sign test still
+    sees 7 of 8 seeds on the claim's side, and without the flagged seed the verdict is
+    'reproduced'. No seed is dropped from the verdict itself."""
+    seeds = tuple(range(8))
+    ev = _diverged(eval_table(seeds=seeds, variants={"dgql": seeds, "random": seeds,
+                                                     "greedy": seeds}), seed=3, by=4.0)
+    s, d = claims.evaluate_claims(_only("a1_functional_vs_random"), {"eval": ev})
+    row = s.set_index(["task", "role"]).loc[("go_to_position", "claim")]
+    assert row["verdict"] == "inconclusive" and row["n_units"] == 8
+    assert row["flagged_seeds"] == "dgql: 3"
+    assert row["verdict_without_flagged"] == "reproduced"
+    assert row["robust_test"].startswith("sign test over 8 seeds")
+    # the companion's p is the exact sign test of the per-seed means at the least favourable N
+    assert row["robust_p_value"] == pytest.approx(9 / 256)  # 7 of 8 below: P(X >= 7)
+    assert row["robust_p_value"] < row["p_value"]
+    assert row["robust_p_adjusted"] == pytest.approx(2 * 9 / 256)  # Holm over the 2 tasks
+    assert row["robust_ci_low"] <= row["robust_effect"] <= row["robust_ci_high"]
+    assert "Robust companion" in row["detail"]
+
+
+def test_effective_learning_is_read_off_the_greedy_curve():
+    """A fixed policy under the epsilon schedule: its training return rises (the observation
+    holds) but its greedy validation return from fixed starts does not move (no learning)."""
+    tr = train_table(seeds=tuple(range(8)), episodes=400)
+    eps = np.maximum(0.01, np.exp(-1e-3 * tr["episode"].to_numpy()))
+    rng = np.random.default_rng(3)
+    tr["collective_return"] = -20 - 60 * eps + rng.normal(0, 1, len(tr))
+    tr["val_return"] = np.where(tr["episode"] % 10 == 9, -20 + rng.normal(0, 1, len(tr)), np.nan)
+    s, _ = claims.evaluate_claims(_only("e3_return_increases", "e34_effective_learning"),
+                                  {"train": tr})
+    s = s.set_index(["claim_id", "task"])
+    assert s.loc[("e3_return_increases", "go_to_position"), "verdict"] == "reproduced"
+    assert s.loc[("e3_return_increases", "go_to_position"), "kind"] == "observation"
+    assert "not evidence of learning" in s.loc[("e3_return_increases", "go_to_position"),
+                                               "detail"]
+    inf = s.loc[("e34_effective_learning", "go_to_position")]
+    assert inf["kind"] == "inference" and inf["verdict"] in ("inconclusive", "not reproduced")
+    learned, _ = claims.evaluate_claims(_only("e34_effective_learning"),
+                                        {"train": train_table(seeds=tuple(range(8)))})
+    assert (learned["verdict"] == "reproduced").all()
+
+
+def test_seeds_needed_is_at_the_stated_effect_not_the_observed():
+    """Two identical tables but for min_effect: the planning figure moves with the stated
+    effect (power at the observed effect would only restate the p-value)."""
+    doc = _only("h1_dgql_vs_greedy")
+    ev = eval_table(trend=False)
+    small, _ = claims.evaluate_claims(doc, {"eval": ev})
+    doc["claims"][0]["min_effect"] = 0.5
+    large, _ = claims.evaluate_claims(doc, {"eval": ev})
+    assert small.loc[0, "effect"] == large.loc[0, "effect"]
+    assert small.loc[0, "min_effect"] == pytest.approx(0.1)
+    assert large.loc[0, "seeds_needed"] <= small.loc[0, "seeds_needed"]
+
+
+def test_every_verdict_word_is_reachable_by_a_planted_table(planted):
+    """The union of the planted tables of this module reaches every verdict word."""
+    summary, _ = planted
+    seen = set(summary.reset_index().query("role == 'claim'")["verdict"])
+    steep, _ = claims.evaluate_claims(_only("b_distance_increases_with_n"),
+                                      {"eval": eval_table(greedy_slope=0.08)})
+    same, _ = claims.evaluate_claims(_only("b_distance_increases_with_n"), {
+        "eval": _with_seed_slopes(eval_table(greedy_slope=0.0178), sd=0.01)})
+    ev = eval_table()
+    dg = ev["variant"] == "dgql"
+    ev.loc[dg, "terminal_distance"] = 2.0 - ev.loc[dg, "terminal_distance"]
+    opp, _ = claims.evaluate_claims(_only("b_distance_increases_with_n"), {"eval": ev})
+    flat, _ = claims.evaluate_claims(_only("b_distance_increases_with_n"),
+                                     {"eval": eval_table(trend=False, rng_seed=3)})
+    two, _ = claims.evaluate_claims(_only("e3_return_increases"),
+                                    {"train": train_table(seeds=(0, 1))})
+    for t in (steep, same, opp, flat, two):
+        seen |= set(t.loc[t["role"] == "claim", "verdict"])
+    assert seen == set(claims.VERDICTS)

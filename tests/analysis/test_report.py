@@ -79,7 +79,7 @@ def test_figure_claims_come_from_claims_yaml():
     assert ids["fig1_cost"] == ()
     assert ids["fig4_training"] == (
         "e1_learning_onset_go_to_position", "e2_learning_onset_obstacle", "e3_return_increases",
-        "e4_loss_decreases", "e5_obstacle_variability_shrinks")
+        "e4_loss_decreases", "e34_effective_learning", "e5_obstacle_variability_shrinks")
     assert ids["fig5_scaling"] == (
         "a1_functional_vs_random", "a2_functional_vs_start", "b_distance_increases_with_n",
         "c1_near_zero_contacts", "c2_near_zero_paper_count", "d_degradation_accelerates")
@@ -95,7 +95,8 @@ def test_figure_claims_come_from_claims_yaml():
 def test_a_claim_naming_an_unknown_figure_fails():
     doc = {"claims": [{"id": "x", "text": "t", "tasks": ["go_to_position"], "table": "eval",
                        "metric": "terminal_distance", "test": "trend_over_n",
-                       "direction": "greater", "figures": ["fig99"]}]}
+                       "direction": "greater", "min_effect": 0.01,
+                       "min_effect_reason": "r", "figures": ["fig99"]}]}
     with pytest.raises(ValueError, match=r"claims\[x\]\.figures: unknown figure"):
         report.figure_claims(doc)
 

@@ -55,6 +55,8 @@ rule verdict_sensitivity:
         f"{RESULTS}/benchmarks/ablation/verdict_sensitivity.tsv"
     params:
         groups={g: list(v) for g, v in STUDY.ablation_groups.items()},
+        seed=STUDY.report.seed,
+        n_boot=STUDY.report.n_boot,
     threads: 1
     script:
         "../scripts/verdict_sensitivity.py"

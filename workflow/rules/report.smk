@@ -19,6 +19,9 @@ rule stats_claims:
         f"{RESULTS}/logs/report/stats_claims.log",
     benchmark:
         f"{RESULTS}/benchmarks/report/stats_claims.tsv"
+    params:
+        seed=STUDY.report.seed,
+        n_boot=STUDY.report.n_boot,
     threads: 1
     script:
         "../scripts/stats.py"

@@ -16,4 +16,6 @@ write_claims(
     snakemake.output.claims,
     detail_parquet=snakemake.output.detail,
     metadata=provenance(snakemake.config),
+    seed=snakemake.params.seed,
+    n_boot=snakemake.params.n_boot,
 )

@@ -53,11 +53,13 @@ def _fmt(x: Any, digits: int = 3) -> str:
 
 VERDICT_COLOURS = {
     "reproduced": "#1a7f37", "not reproduced": "#cf222e", "explained by geometry": "#bc4c00",
+    "less than geometry": "#953800", "geometry not ruled out": "#9a6700",
     "inconclusive": "#6e7781", "underpowered by design": "#8250df", "not tested": "#afb8c1",
 }
 """Background colour of each verdict in the report's claims table."""
-VERDICT_ORDER = ("reproduced", "not reproduced", "explained by geometry", "inconclusive",
-                 "underpowered by design", "not tested")
+VERDICT_ORDER = ("reproduced", "not reproduced", "explained by geometry", "less than geometry",
+                 "geometry not ruled out", "inconclusive", "underpowered by design",
+                 "not tested")
 
 
 def _short_effect(row: Mapping[str, Any]) -> str:
@@ -100,7 +102,48 @@ def _summary_line(claims: pd.DataFrame) -> str:
     rows = claims[claims["role"] == "claim"] if "role" in claims else claims
     counts = rows["verdict"].value_counts()
     parts = [f"{counts[v]} {v}" for v in VERDICT_ORDER if v in counts]
-    return f"Claims ({len(rows)} claim rows, one per claim and task): {', '.join(parts)}."
+    line = f"Claims ({len(rows)} claim rows, one per claim and task): {', '.join(parts)}."
+    return line + _flagged_line(rows)
+
+
+def _flagged_line(rows: pd.DataFrame) -> str:
+    """The seeds flagged as diverged, by task, and how many verdicts they decide."""
+    if "flagged_seeds" not in rows:
+        return ""
+    flagged = rows[rows["flagged_seeds"].fillna("") != ""]
+    if flagged.empty:
+        return " No seed is flagged as diverged."
+    names = sorted({f"{r['task']} {part}" for r in flagged.to_dict("records")
+                    for part in str(r["flagged_seeds"]).split("; ")})
+    changed = flagged[flagged["verdict_without_flagged"].notna()
+                      & (flagged["verdict_without_flagged"] != flagged["verdict"])]
+    which = ", ".join(f"{r['claim_id']} ({r['task']}): {r['verdict']} -> "
+                      f"{r['verdict_without_flagged']}" for r in changed.to_dict("records"))
+    return (f" Seeds flagged as diverged (rule in claims.yaml; kept in every test): "
+            f"{'; '.join(names)}. Without them {len(changed)} of {len(flagged)} verdicts "
+            f"change" + (f": {which}." if which else "."))
+
+
+def _robust_cell(row: Mapping[str, Any]) -> str:
+    """The robust companion's outcome in two words and its Holm p."""
+    out = row.get("robust_outcome")
+    if not isinstance(out, str) or not out:
+        return ""
+    short = {"effect in the claim's direction": "claim's dir.",
+             "effect in the opposite direction": "opposite", "no significant effect": "n.s.",
+             "equivalent within the margin": "equivalent",
+             "not shown equivalent": "not equiv.", "not tested": "not tested"}.get(out, out)
+    test = str(row.get("robust_test") or "")
+    if "already one" in test:
+        return "= main"
+    return f"{short} ({_fmt(row.get('robust_p_adjusted'), 2)})"
+
+
+def _seeds_cell(row: Mapping[str, Any]) -> str:
+    need = row.get("seeds_needed")
+    if need is None or pd.isna(need):
+        return ""
+    return f"{int(need)}"
 
 
 def _sensitivity_html(detail: pd.DataFrame | None, row: Mapping[str, Any]) -> str:
@@ -122,7 +165,8 @@ def _sensitivity_html(detail: pd.DataFrame | None, row: Mapping[str, Any]) -> st
 
 _GRID = ("display:grid;grid-template-columns:1em minmax(12em,2.6fr) minmax(6em,1.1fr) "
          "minmax(5.5em,0.9fr) minmax(8em,1.7fr) minmax(6em,1fr) minmax(4.5em,0.8fr) "
-         "minmax(9em,1.5fr);column-gap:0.6em;align-items:baseline")
+         "minmax(9em,1.5fr) minmax(6em,1fr) minmax(3.5em,0.6fr);column-gap:0.6em;"
+         "align-items:baseline")
 _CELL = "white-space:nowrap;overflow:hidden;text-overflow:ellipsis"
 
 
@@ -138,7 +182,7 @@ def _p_cell(row: Mapping[str, Any]) -> str:
 def _claims_html(claims: pd.DataFrame, detail: pd.DataFrame | None) -> str:
     """One line per row (a ``<summary>`` laid out as a grid), the detail folded below it."""
     head = ["Claim (task, role)", "Test", "Unit (n)", "Effect [95% CI]", "Family",
-            "p (Holm)", "Verdict"]
+            "p (Holm)", "Verdict", "Robust (Holm p)", "Seeds at min. effect"]
     out = ['<div class="claims" style="font-size:85%;overflow-x:auto">',
            f'<div style="{_GRID};font-weight:bold;border-bottom:1px solid #999">'
            + "".join(f'<span style="{_CELL}">{h}</span>' for h in ["", *head]) + "</div>"]
@@ -156,7 +200,10 @@ def _claims_html(claims: pd.DataFrame, detail: pd.DataFrame | None) -> str:
                  (html.escape(_units_cell(r)), _units_cell(r)),
                  (html.escape(_short_effect(r)), _effect_cell(r)),
                  (html.escape(str(r.get("family", ""))), str(r.get("family", ""))),
-                 (_p_cell(r), "Holm-adjusted within the family"), (badge, verdict)]
+                 (_p_cell(r), "Holm-adjusted within the family"), (badge, verdict),
+                 (html.escape(_robust_cell(r)), str(r.get("robust_test") or "")),
+                 (html.escape(_seeds_cell(r)), "seeds for power 0.8 at the stated smallest "
+                  "effect (claims.yaml min_effect)")]
         line = "".join(f'<span style="{_CELL}" title="{html.escape(t, quote=True)}">{c}</span>'
                        for c, t in cells)
         body = html.escape(" ".join(str(r.get("detail", "")).split()))
@@ -166,10 +213,21 @@ def _claims_html(claims: pd.DataFrame, detail: pd.DataFrame | None) -> str:
             f'cursor:pointer;{colour_line}padding:2px 0"><span>&#9656;</span>{line}'
             f'</summary><div style="margin:0.3em 0 0.6em 1.6em;max-width:70em">'
             f"<p><b>Claim:</b> {html.escape(str(r.get('claim', '')))}</p>"
-            f"<p><b>Effect:</b> {html.escape(_effect_cell(r))}</p><p>{body}</p>"
+            f"<p><b>Effect:</b> {html.escape(_effect_cell(r))}</p>"
+            f"{_flag_html(r)}<p>{body}</p>"
             f"{_sensitivity_html(detail, r)}</div></details>")
     out.append("</div>")
     return "\n".join(out)
+
+
+def _flag_html(row: Mapping[str, Any]) -> str:
+    flagged = row.get("flagged_seeds")
+    if not isinstance(flagged, str) or not flagged:
+        return ""
+    without = row.get("verdict_without_flagged")
+    tail = (f" Without them: <b>{html.escape(str(without))}</b>."
+            if isinstance(without, str) and without else "")
+    return f"<p><b>Seeds flagged as diverged:</b> {html.escape(flagged)}.{tail}</p>"
 
 
 def _compact_html(claims: pd.DataFrame, detail: pd.DataFrame | None) -> str:
@@ -181,7 +239,10 @@ def _compact_html(claims: pd.DataFrame, detail: pd.DataFrame | None) -> str:
         colour = VERDICT_COLOURS.get(verdict, "#6e7781")
         facts = "; ".join(x for x in (
             f"test {r['test']}", _units_cell(r), _effect_cell(r),
-            f"family {r.get('family', '')}", f"p (Holm) {_p_cell(r)}") if x)
+            f"family {r.get('family', '')}", f"p (Holm) {_p_cell(r)}",
+            f"robust companion {_robust_cell(r)}" if _robust_cell(r) else "",
+            f"seeds for power 0.8 at the stated effect {_seeds_cell(r)}" if _seeds_cell(r)
+            else "") if x)
         out.append(
             f'<details style="border-top:1px solid #eee"><summary style="cursor:pointer;'
             f'white-space:nowrap;overflow:hidden;text-overflow:ellipsis">'
@@ -190,6 +251,7 @@ def _compact_html(claims: pd.DataFrame, detail: pd.DataFrame | None) -> str:
             f"<b>{html.escape(str(r['claim_id']))}</b> ({html.escape(str(r['task']))})</summary>"
             f'<div style="margin:0.3em 0 0.6em 1.2em"><p><b>Claim:</b> '
             f"{html.escape(str(r.get('claim', '')))}</p><p>{html.escape(facts)}.</p>"
+            f"{_flag_html(r)}"
             f"<p>{html.escape(' '.join(str(r.get('detail', '')).split()))}</p>"
             f"{_sensitivity_html(detail, r)}</div></details>")
     out.append("</div>")
@@ -238,7 +300,8 @@ def claims_table(claims: pd.DataFrame, fmt: str = "rst", with_detail: bool = Tru
                 "(``report/claims.html`` in the results directory).")
         return (f"{summary} {note}\n\n.. raw:: html\n\n"
                 + "\n".join(f"   {line}" for line in body.splitlines()) + "\n")
-    header = ["Claim", "Test", "Unit (n)", "Effect [95% CI]", "Family", "p (Holm)", "Verdict"]
+    header = ["Claim", "Test", "Unit (n)", "Effect [95% CI]", "Family", "p (Holm)", "Verdict",
+              "Robust (Holm p)", "Flagged seeds", "Without flagged", "Seeds at min. effect"]
     if with_detail:
         header.append("Detail")
 
@@ -247,8 +310,11 @@ def claims_table(claims: pd.DataFrame, fmt: str = "rst", with_detail: bool = Tru
 
     lines = [summary, "", "| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
     for r in claims.to_dict("records"):
+        without = r.get("verdict_without_flagged")
         cells = [_claim_label(r), str(r["test"]), _units_cell(r), _effect_cell(r),
-                 str(r.get("family", "")), _fmt(r.get("p_adjusted"), 2), _verdict_text(r)]
+                 str(r.get("family", "")), _fmt(r.get("p_adjusted"), 2), _verdict_text(r),
+                 _robust_cell(r), str(r.get("flagged_seeds") or ""),
+                 without if isinstance(without, str) else "", _seeds_cell(r)]
         if with_detail:
             cells.append(" ".join(str(r.get("detail", "")).split()))
         lines.append("| " + " | ".join(esc(c) for c in cells) + " |")

@@ -90,6 +90,9 @@ def verdict_sensitivity(
     groups: Mapping[str, Sequence[str]],
     reference: str = "dgql",
     n_train: int | None = None,
+    *,
+    seed: int = 20251101,
+    n_boot: int = 2000,
 ) -> pd.DataFrame:
     """One row per (group, variant, paper claim, task): the verdict with and without the choice.
 
@@ -100,6 +103,8 @@ def verdict_sensitivity(
         groups: Ablation group -> its variants (the reference is skipped).
         reference: The variant the claims test (the paper policy).
         n_train: Training swarm size (default: from the tables).
+        seed: Base seed of the per-N bootstraps (``report.seed``).
+        n_boot: Bootstrap resamples (``report.n_boot``).
 
     Returns:
         A frame with :data:`SENSITIVITY_COLUMNS`; ``changed`` is whether the
@@ -110,7 +115,7 @@ def verdict_sensitivity(
     paper = paper_claims(claims, reference)
     if not paper:
         return pd.DataFrame(columns=SENSITIVITY_COLUMNS)
-    full = _claim_rows(evaluate_claims(paper, tables, n_train)[0])
+    full = _claim_rows(evaluate_claims(paper, tables, n_train, seed=seed, n_boot=n_boot)[0])
     cache: dict[tuple[int, ...], pd.DataFrame] = {}
     rows = []
     for group, variants in groups.items():
@@ -120,10 +125,12 @@ def verdict_sensitivity(
             seeds = tuple(_seeds(tables, variant))
             restricted = _restricted(tables, reference, seeds)
             if seeds not in cache:
-                cache[seeds] = _claim_rows(evaluate_claims(paper, restricted, n_train)[0])
+                cache[seeds] = _claim_rows(evaluate_claims(paper, restricted, n_train, seed=seed,
+                                                             n_boot=n_boot)[0])
             ref = cache[seeds]
             var = _claim_rows(evaluate_claims([{**c, "variant": variant} for c in paper],
-                                              restricted, n_train)[0])
+                                              restricted, n_train, seed=seed,
+                                              n_boot=n_boot)[0])
             tasks = _tasks(tables, variant)  # a variant not run for a task has no rows there
             for key in ref.index:
                 if key[1] not in tasks:
