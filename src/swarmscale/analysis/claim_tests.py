@@ -131,8 +131,9 @@ class Outcome:
         crossed: The binding crossed-design result.
         two_sided: Whether the floor and seeds-needed are for a two-sided test.
         robust: The robust companion.
-        seeds_for: alpha -> seeds (per group) giving power 0.8 at the claim's
-            ``min_effect``; ``None`` inside when no number of seeds does.
+        seeds_for: ``(alpha, episode_factor=1)`` -> seeds (per group) giving power
+            0.8 at the claim's ``min_effect`` (with ``episode_factor`` times the
+            evaluation episodes); ``None`` inside when no number of seeds does.
         method: How the main p-value was computed (e.g. ``two-way bootstrap-t``).
         unit_values: One contrast value per unit (seed, or episode for a
             deterministic policy), for the robust companions of derived rows.
@@ -155,7 +156,7 @@ class Outcome:
     crossed: stats.CrossedResult | None = None
     two_sided: bool = False
     robust: Companion | None = None
-    seeds_for: Callable[[float], int | None] | None = None
+    seeds_for: Callable[..., int | None] | None = None
     method: str = ""
     unit_values: np.ndarray | None = None
 
@@ -514,13 +515,14 @@ def _min_effect(claim: Mapping[str, Any]) -> float | None:
 
 
 def _crossed_planner(results: Sequence[stats.CrossedResult], effect: float | None,
-                     two_sided: bool) -> Callable[[float], int | None] | None:
-    """Alpha -> seeds per group so that *each* result reaches power 0.8 at ``effect``."""
+                     two_sided: bool) -> Callable[..., int | None] | None:
+    """(alpha, episode_factor) -> seeds per group so that *each* result reaches power 0.8."""
     if effect is None or not results:
         return None
 
-    def plan(alpha: float) -> int | None:
-        need = [r.seeds_needed(alpha, effect=effect, two_sided=two_sided) for r in results]
+    def plan(alpha: float, episode_factor: float = 1.0) -> int | None:
+        need = [r.seeds_needed(alpha, effect=effect, two_sided=two_sided,
+                               episode_factor=episode_factor) for r in results]
         return None if any(n is None for n in need) else max(need)
 
     return plan
@@ -729,7 +731,8 @@ def equivalence_outcome(diff: Outcome, margin: float, alpha: float) -> Outcome:
     return Outcome(res.t, res.df, p, float("nan"), res.estimate, lo, hi,
                    f"{diff.effect_name}, equivalence margin +-{margin:g}", diff.unit,
                    diff.n_units, detail, crossed=res, robust=comp,
-                   seeds_for=lambda a: res.seeds_needed(a, equivalence_margin=margin),
+                   seeds_for=lambda a, episode_factor=1.0: res.seeds_needed(
+                       a, equivalence_margin=margin, episode_factor=episode_factor),
                    method="two one-sided tests (generalized t)", unit_values=diff.unit_values)
 
 
@@ -880,13 +883,14 @@ def _sign_floor_note(n: int) -> str:
 
 
 def _sign_planner(values: np.ndarray, effect: float | None,
-                  two_sided: bool = False) -> Callable[[float], int | None] | None:
+                  two_sided: bool = False) -> Callable[..., int | None] | None:
     """Alpha -> seeds for the sign test, per-seed values spread as observed around ``effect``."""
     if effect is None:
         return None
     q = power.shift_probability(effect, power.robust_spread(values))
 
-    def plan(alpha: float) -> int | None:
+    def plan(alpha: float, episode_factor: float = 1.0) -> int | None:
+        del episode_factor  # one number per seed from the training curves
         if not np.isfinite(q):
             return None
         return power.sign_test_seeds_for_power(q, alpha / 2 if two_sided else alpha)
@@ -959,7 +963,8 @@ def _test_learning_onset(claim, task, tables, ctx, subject: Subject) -> Outcome:
     )
     spread = power.robust_spread(onsets)
 
-    def plan(alpha: float) -> int | None:
+    def plan(alpha: float, episode_factor: float = 1.0) -> int | None:
+        del episode_factor  # onsets come from the training curves
         return power.equivalence_sign_seeds(paper - lo_b, hi_b - paper, spread, alpha)
 
     floor = stats.sign_test_floor(int(onsets.size))

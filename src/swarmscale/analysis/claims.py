@@ -125,7 +125,7 @@ SUMMARY_COLUMNS = [
     "margin", "outcome", "verdict", "robust_test", "robust_p_value", "robust_p_opposite",
     "robust_p_adjusted", "robust_p_opposite_adjusted", "robust_effect", "robust_ci_low",
     "robust_ci_high", "robust_outcome", "flagged_seeds", "verdict_without_flagged",
-    "min_effect", "seeds_needed", "detail", "source",
+    "min_effect", "seeds_needed", "seeds_needed_4x_episodes", "detail", "source",
 ]
 """Columns of ``claims.parquet``, one row per (claim, task, role); see docs/METRICS.md."""
 DETAIL_COLUMNS = [
@@ -135,6 +135,8 @@ DETAIL_COLUMNS = [
 ]
 """Columns of ``claims_detail.parquet``: per N, per compared variant, or per sensitivity cell."""
 CONTROL_VARIANT = "greedy"
+PLAN_EPISODE_FACTOR = 4
+"""``seeds_needed_4x_episodes`` plans for this many times the evaluation episodes."""
 FIGURES_BY_NAME = {f.name: f for f in FIGURES}
 
 
@@ -373,6 +375,7 @@ def _roles(claim: Mapping[str, Any]) -> list[tuple[str, Subject]]:
 
 def _base_record(claim, task, role, subject: Subject) -> dict[str, Any]:
     return dict(claim_id=claim["id"], task=task, role=role, family=claim["family"],
+                table=claim["table"],
                 kind=str(claim.get("kind") or ""), claim=claim["text"], test=claim["test"],
                 metric=claim["metric"], variant=subject.label, alpha=claim["alpha"],
                 source=str(claim.get("source", "")), reference=_reference_name(claim, subject),
@@ -463,8 +466,11 @@ def _adjust_families(records: list[dict[str, Any]], outcomes: list[Outcome | Non
                            robust_outcome=_outcome_word(is_eq, radj_c[k], radj_o[k], alpha))
             rec["_floor_blocks"] = bool(out.min_p > alpha / len(idx))
             rec["_alpha_family"] = alpha / len(idx)
-            plan = out.seeds_for(rec["_alpha_family"]) if out.seeds_for is not None else None
-            rec["seeds_needed"] = plan
+            if out.seeds_for is not None:
+                rec["seeds_needed"] = out.seeds_for(rec["_alpha_family"])
+                if rec["table"] == "eval":
+                    rec["seeds_needed_4x_episodes"] = out.seeds_for(
+                        rec["_alpha_family"], episode_factor=PLAN_EPISODE_FACTOR)
 
 
 def geometry_verdict(control_shows: bool | None, difference_same: bool | None,
@@ -490,9 +496,15 @@ def geometry_verdict(control_shows: bool | None, difference_same: bool | None,
     return "geometry not ruled out"
 
 
-def _seeds_text(n: int | None) -> str:
-    return "no number of seeds (the episode and per-N parts alone are too large)" \
-        if n is None else f"about {n} seeds"
+def _seeds_text(n: int | None, with_4x: int | None = None, table: str = "eval") -> str:
+    if n is not None:
+        return f"about {n} seeds"
+    if table != "eval":
+        return "no number of seeds"
+    more = (f"; with 4x the evaluation episodes about {with_4x} seeds" if with_4x is not None
+            else "; not with 4x the evaluation episodes either")
+    return f"no number of seeds at these episodes (the episode and per-N parts alone are too " \
+           f"large{more})"
 
 
 def _geometry_sentence(verdict: str, control, difference, equivalence, claim) -> str:
@@ -515,14 +527,14 @@ def _geometry_sentence(verdict: str, control, difference, equivalence, claim) ->
     if control is not None and control.get("outcome") != OUTCOMES[0]:
         parts.append("the greedy baseline does not show the effect significantly (more episodes, "
                      "not seeds, would sharpen it)")
-    eq_n = None if equivalence is None else equivalence.get("seeds_needed")
-    d_n = difference.get("seeds_needed")
+    eq = equivalence or {}
     eff = claim.get("min_effect")
     parts.append(
         f"the difference to greedy is neither significant nor equivalent within +-{margin:g}; "
-        f"{_seeds_text(d_n)} would detect a difference of {fmt(eff)} (the stated smallest "
-        f"effect) with power 0.8, and {_seeds_text(eq_n)} would show equivalence with power "
-        f"0.8 if the true difference were 0")
+        f"{_seeds_text(difference.get('seeds_needed'), difference.get('seeds_needed_4x_episodes'))}"
+        f" would detect a difference of {fmt(eff)} (the stated smallest effect) with power "
+        f"0.8, and {_seeds_text(eq.get('seeds_needed'), eq.get('seeds_needed_4x_episodes'))} "
+        f"would show equivalence with power 0.8 if the true difference were 0")
     return "Geometry not ruled out: " + "; ".join(parts) + "."
 
 
@@ -564,8 +576,8 @@ def _verdict(rec: dict[str, Any], out: Outcome, control: dict | None,
         eff = claim.get("min_effect")
         what = (f"the stated smallest effect ({fmt(eff)})" if eff is not None
                 else "the paper's value")
-        plan = (f" At {what}, {_seeds_text(need)} would give power 0.8 at alpha / "
-                f"{rec['family_size']}.")
+        seeds = _seeds_text(need, rec.get("seeds_needed_4x_episodes"), rec["table"])
+        plan = f" At {what}, {seeds} would give power 0.8 at alpha / {rec['family_size']}."
     return "inconclusive", f"Not significant either way.{plan}"
 
 
@@ -764,7 +776,8 @@ def evaluate_claims(
                 "robust_p_opposite_adjusted", "robust_effect", "robust_ci_low", "robust_ci_high",
                 "min_effect"):
         summary[col] = summary[col].astype(float)
-    for col in ("n_units", "n_units_reference", "family_size", "seeds_needed"):
+    for col in ("n_units", "n_units_reference", "family_size", "seeds_needed",
+                "seeds_needed_4x_episodes"):
         summary[col] = summary[col].astype("Int64")
     for col in ("verdict", "verdict_without_flagged", "robust_test", "robust_outcome",
                 "method", "kind", "flagged_seeds"):

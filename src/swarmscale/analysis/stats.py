@@ -348,17 +348,28 @@ class CrossedResult:
         lo_q, hi_q = self._quantile((1 - level) / 2), self._quantile((1 + level) / 2)
         return self.estimate - hi_q * self.se, self.estimate - lo_q * self.se
 
-    def _planning(self, n_seeds: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(se, Satterthwaite df) with every group at each of ``n_seeds`` seeds (vectorised)."""
+    def _planning(self, n_seeds: np.ndarray,
+                  episode_factor: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
+        """(se, Satterthwaite df) with every group at each of ``n_seeds`` seeds (vectorised).
+
+        ``episode_factor``: the evaluation episodes multiplied by this (the episode
+        part of the variance divided by it); the shared per-N part stays.
+        """
         s = np.asarray(n_seeds, float)
         if not self.terms:
             return np.full(s.shape, self.se), np.full(s.shape, self.df)
         var = np.zeros(s.shape)
         den = np.zeros(s.shape)
+        f = float(episode_factor)
         for tm in self.terms:
             scaled = tm.part == "seeds" and tm.n > 0
-            v = tm.variance * (tm.n / s if scaled else np.ones_like(s))
-            d = (s - 1) if scaled else np.full(s.shape, tm.df)
+            if scaled:
+                v, d = tm.variance * tm.n / s, s - 1
+            elif tm.part == "episodes":
+                v = np.full(s.shape, tm.variance / f)
+                d = np.full(s.shape, (tm.df + 1) * f - 1)
+            else:
+                v, d = np.full(s.shape, tm.variance), np.full(s.shape, tm.df)
             var = var + v
             ok = (v > 0) & np.isfinite(d) & (d > 0)
             den = den + np.where(ok, v * v / np.where(ok, d, 1.0), 0.0)
@@ -375,7 +386,7 @@ class CrossedResult:
         return float(self._planning(np.array([n_seeds]))[0][0])
 
     def power_at(self, effect: float, alpha: float, n_seeds: int | np.ndarray,
-                 two_sided: bool = False) -> float | np.ndarray:
+                 two_sided: bool = False, episode_factor: float = 1.0) -> float | np.ndarray:
         """Approximate power to detect ``effect`` at ``alpha`` with ``n_seeds`` per group.
 
         The noncentral t: ``P(T_{df(S), |effect| / se(S)} > t_{1 - alpha, df(S)})`` with
@@ -383,25 +394,25 @@ class CrossedResult:
         at ``S``: a planning figure from the study's own variance components, not a test.
         """
         scalar = np.ndim(n_seeds) == 0
-        se, df = self._planning(np.atleast_1d(n_seeds))
+        se, df = self._planning(np.atleast_1d(n_seeds), episode_factor)
         a = alpha / 2 if two_sided else alpha
         out = _nct_power(abs(effect), se, df, a)
         return float(out[0]) if scalar else out
 
-    def equivalence_power_at(self, margin: float, alpha: float,
-                             n_seeds: int | np.ndarray) -> float | np.ndarray:
+    def equivalence_power_at(self, margin: float, alpha: float, n_seeds: int | np.ndarray,
+                             episode_factor: float = 1.0) -> float | np.ndarray:
         """Approximate TOST power at ``alpha`` when the true contrast is 0 (``n_seeds`` per group).
 
         ``2 P(one one-sided test rejects) - 1``, each side a noncentral t at ``margin / se(S)``.
         """
         scalar = np.ndim(n_seeds) == 0
-        se, df = self._planning(np.atleast_1d(n_seeds))
+        se, df = self._planning(np.atleast_1d(n_seeds), episode_factor)
         out = np.maximum(0.0, 2 * _nct_power(margin, se, df, alpha) - 1)
         return float(out[0]) if scalar else out
 
     def seeds_needed(self, alpha: float, power: float = 0.8, effect: float | None = None,
                      two_sided: bool = False, equivalence_margin: float | None = None,
-                     max_seeds: int = 1000) -> int | None:
+                     max_seeds: int = 1000, episode_factor: float = 1.0) -> int | None:
         """Seeds per group that would give ``power`` at ``alpha`` (a planning figure).
 
         Args:
@@ -413,6 +424,7 @@ class CrossedResult:
             equivalence_margin: When given, the seeds a TOST inside this margin
                 needs when the true contrast is 0 (``effect`` is then ignored).
             max_seeds: Search limit.
+            episode_factor: Plan for this many times the evaluation episodes.
 
         Returns:
             The fewest seeds (>= 2) reaching ``power``, or ``None`` when no number
@@ -423,12 +435,12 @@ class CrossedResult:
             return None
         grid = np.arange(2, max_seeds + 1)
         if equivalence_margin is not None:
-            got = self.equivalence_power_at(equivalence_margin, alpha, grid)
+            got = self.equivalence_power_at(equivalence_margin, alpha, grid, episode_factor)
         else:
             eff = self.estimate if effect is None else float(effect)
             if eff == 0:
                 return None
-            got = self.power_at(eff, alpha, grid, two_sided)
+            got = self.power_at(eff, alpha, grid, two_sided, episode_factor)
         hit = np.flatnonzero(np.asarray(got) >= power)
         return int(grid[hit[0]]) if hit.size else None
 
