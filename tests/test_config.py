@@ -404,3 +404,20 @@ def test_run_identity_is_the_tables_identity_columns(paper_cfg):
                      "aggregator": "gat", "n_train": 10}
     greedy = RunConfig(study.task_configs["go_to_position"], study.model, study.train, "greedy", 0)
     assert greedy.identity()["aggregator"] == "none"  # as evaluation builds a baseline's run
+
+
+
+def test_nested_study_must_lie_inside_the_study(paper_cfg):
+    cfg = copy.deepcopy(paper_cfg)
+    cfg["report"]["nested_seeds"] = [0, 1, 2, 3]
+    cfg["report"]["nested_episodes"] = 16
+    study = validate_config(cfg)
+    assert study.report.nested_seeds == (0, 1, 2, 3) and study.report.nested_episodes == 16
+    cfg["report"]["nested_seeds"] = [0, 42]
+    with pytest.raises(ConfigError, match=r"report.nested_seeds: \[42\] are not in study.seeds"):
+        validate_config(cfg)
+    cfg["report"]["nested_seeds"] = [0]
+    cfg["report"]["nested_episodes"] = 64
+    with pytest.raises(ConfigError, match="report.nested_episodes: 64 is more than"):
+        validate_config(cfg)
+    assert validate_config(paper_cfg).report.nested_seeds is None  # the paper study has none

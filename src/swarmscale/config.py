@@ -367,6 +367,10 @@ class ReportConfig:
     """Swarm sizes of Fig. 7 (paper: 15, 20, 26, 29); sizes of evaluate.n_agents."""
     claims: str = setting("config/claims.yaml", min_length=1)
     """Path of the paper's claims as statistical tests (relative to the working directory)."""
+    nested_seeds: tuple[int, ...] | None = setting(None, ge=0, optional=True)
+    """Seeds of a study nested in this one (the paper's 8): the claims table adds its verdicts."""
+    nested_episodes: int | None = setting(None, ge=1, optional=True)
+    """Evaluation episodes of that nested study (its first ones); null = all of this study's."""
 
     def __post_init__(self) -> None:
         check_fields(self, "report.")
@@ -568,7 +572,20 @@ class StudyConfig:
             for task in self.tasks:
                 self.run(task, name, 0)
         self._check_seed_ranges()
+        self._check_nested()
         return self
+
+    def _check_nested(self) -> None:
+        """A nested study must lie inside this one: its seeds and its first episodes."""
+        rep = self.report
+        if rep.nested_seeds is not None:
+            extra = sorted(set(rep.nested_seeds) - set(self.seeds))
+            if extra:
+                raise ConfigError(f"report.nested_seeds: {extra} are not in study.seeds "
+                                  f"{list(self.seeds)}; a nested study uses this study's seeds")
+        if rep.nested_episodes is not None and rep.nested_episodes > self.evaluate.episodes:
+            raise ConfigError(f"report.nested_episodes: {rep.nested_episodes} is more than "
+                              f"evaluate.episodes ({self.evaluate.episodes})")
 
     def seed_ranges(self) -> dict[str, list[tuple[int, int, str]]]:
         """Half-open ranges ``[lo, hi)`` of the start-state seeds each stage uses.

@@ -498,3 +498,30 @@ def test_every_verdict_word_is_reachable_by_a_planted_table(planted):
     for t in (steep, same, opp, flat, two):
         seen |= set(t.loc[t["role"] == "claim", "verdict"])
     assert seen == set(claims.VERDICTS)
+
+
+def test_nested_study_is_the_subset_and_undecided_rows_say_why(tmp_path):
+    """The nested study's verdicts are the claims on its seeds and first episodes alone, equal
+    to evaluating those tables directly; undecided rows name their reason."""
+    seeds = tuple(range(8))
+    tables = {"eval": eval_table(seeds=seeds, variants={"dgql": seeds, "random": seeds,
+                                                        "greedy": seeds}),
+              "train": train_table(seeds=seeds)}
+    s = claims.write_claims(CLAIMS_YAML, tables, tmp_path / "c.parquet", nested_seeds=[0, 1],
+                            nested_episodes=6)
+    small = claims.nested_tables(tables, [0, 1], 6)
+    assert set(small["eval"]["seed"]) == {0, 1} and small["eval"]["episode"].max() == 5
+    direct, _ = claims.evaluate_claims(CLAIMS_YAML, small)
+    want = direct.set_index(["claim_id", "task", "role"])["verdict"]
+    got = s.set_index(["claim_id", "task", "role"])["verdict_nested"]
+    claim_keys = [k for k in got.index if k[2] == "claim"]
+    assert [got[k] for k in claim_keys] == [want[k] for k in claim_keys]
+    assert got[[k for k in got.index if k[2] != "claim"]].isna().all()
+    und = s[(s["role"] == "claim") & s["verdict"].isin(claims.UNDECIDED)]
+    decided = s[(s["role"] == "claim") & ~s["verdict"].isin(claims.UNDECIDED)]
+    assert und["undecided_why"].notna().all() and decided["undecided_why"].isna().all()
+    two = claims.evaluate_claims(_only("e3_return_increases"),
+                                 {"train": train_table(seeds=(0, 1))})[0]
+    assert two.loc[0, "undecided_why"].startswith("too few seeds: the test's smallest p")
+    plain, _ = claims.evaluate_claims(CLAIMS_YAML, tables)
+    assert plain["verdict_nested"].isna().all()

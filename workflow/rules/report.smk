@@ -22,6 +22,8 @@ rule stats_claims:
     params:
         seed=STUDY.report.seed,
         n_boot=STUDY.report.n_boot,
+        nested_seeds=STUDY.report.nested_seeds,
+        nested_episodes=STUDY.report.nested_episodes,
     threads: 1
     script:
         "../scripts/stats.py"

@@ -18,4 +18,6 @@ write_claims(
     metadata=provenance(snakemake.config),
     seed=snakemake.params.seed,
     n_boot=snakemake.params.n_boot,
+    nested_seeds=snakemake.params.nested_seeds,
+    nested_episodes=snakemake.params.nested_episodes,
 )

@@ -125,7 +125,8 @@ SUMMARY_COLUMNS = [
     "margin", "outcome", "verdict", "robust_test", "robust_p_value", "robust_p_opposite",
     "robust_p_adjusted", "robust_p_opposite_adjusted", "robust_effect", "robust_ci_low",
     "robust_ci_high", "robust_outcome", "flagged_seeds", "verdict_without_flagged",
-    "min_effect", "seeds_needed", "seeds_needed_4x_episodes", "detail", "source",
+    "min_effect", "seeds_needed", "seeds_needed_4x_episodes", "undecided_why", "verdict_nested",
+    "detail", "source",
 ]
 """Columns of ``claims.parquet``, one row per (claim, task, role); see docs/METRICS.md."""
 DETAIL_COLUMNS = [
@@ -581,6 +582,65 @@ def _verdict(rec: dict[str, Any], out: Outcome, control: dict | None,
     return "inconclusive", f"Not significant either way.{plan}"
 
 
+UNDECIDED = ("inconclusive", "geometry not ruled out", "underpowered by design")
+
+
+def _undecided_why(rec: Mapping[str, Any], difference: Mapping[str, Any] | None,
+                   equivalence: Mapping[str, Any] | None) -> str | None:
+    """Why a claim row is undecided (None for a decided row).
+
+    Too few seeds, a design that seeds cannot fix, or an effect smaller than the
+    one the row is powered for.
+    """
+    if rec.get("verdict") not in UNDECIDED:
+        return None
+    have = rec.get("n_units")
+    if rec["verdict"] == "underpowered by design":
+        return (f"too few seeds: the test's smallest p cannot reach alpha / "
+                f"{rec['family_size']} with {have}; about {rec.get('seeds_needed')} needed")
+    rows = [rec]
+    if rec["verdict"] == "geometry not ruled out" and difference is not None:
+        rows = [r for r in (difference, equivalence) if r is not None and "p_adjusted" in r]
+        if not rows:
+            return "the crowding control could not run"
+    needs = [r.get("seeds_needed") for r in rows]
+    if any(n is None or pd.isna(n) for n in needs):
+        more = [r.get("seeds_needed_4x_episodes") for r in rows]
+        if rec.get("table") == "eval" and all(m is not None and not pd.isna(m) for m in more):
+            return (f"the evaluation episodes, not the seeds: no number of seeds reaches power "
+                    f"0.8 at the stated effect with these episodes; with 4x the episodes about "
+                    f"{max(int(m) for m in more)} seeds would")
+        return ("the design, not the seeds: the episode and shared per-N parts of the variance "
+                "alone exceed what the stated effect allows")
+    need = max(int(n) for n in needs)
+    if have is not None and not pd.isna(have) and need > int(have):
+        return f"too few seeds: about {need} needed for power 0.8 at the stated effect, {have} run"
+    return (f"the effect, not the seeds: {have} seeds give power 0.8 at the stated effect "
+            f"(about {need} needed), so the true effect is likely smaller than the stated one")
+
+
+def nested_tables(tables: Mapping[str, pd.DataFrame], seeds: Sequence[int] | None,
+                  episodes: int | None) -> dict[str, pd.DataFrame]:
+    """The tables of a study nested in this one: only ``seeds``, only the first ``episodes``.
+
+    Every variant's (and baseline's) rows keep the seeds listed, so a nested
+    paper study's random baseline draws are its own; evaluation rows keep the
+    episodes ``0 .. episodes - 1`` (episode e has the same start in both studies).
+    """
+    out = {}
+    for name, df in tables.items():
+        if df is None or not len(df):
+            out[name] = df
+            continue
+        keep = np.ones(len(df), bool)
+        if seeds is not None and "seed" in df.columns:
+            keep &= df["seed"].isin(list(seeds)).to_numpy()
+        if episodes is not None and name == "eval" and "episode" in df.columns:
+            keep &= (df["episode"] < int(episodes)).to_numpy()
+        out[name] = df[keep]
+    return out
+
+
 def flag_diverged_seeds(tables: Mapping[str, pd.DataFrame], rule: SeedRule | None,
                         n_train: int, baselines: tuple[str, ...]
                         ) -> dict[tuple[str, str], tuple[int, ...]]:
@@ -760,6 +820,8 @@ def evaluate_claims(
                 if r is not None)
         rec.update(verdict=verdict,
                    detail=f"{why} {out.detail}{combo}{_robust_sentence(rec)}{flagged}{tail}")
+        rec["undecided_why"] = _undecided_why(rec, by_key.get((*key, "difference")),
+                                              by_key.get((*key, "equivalence")))
     if flags:
         again, _ = evaluate_claims(claims, _without(tables, flags), n_tr, seed=seed,
                                    n_boot=n_boot, seed_rule=None)
@@ -780,7 +842,7 @@ def evaluate_claims(
                 "seeds_needed_4x_episodes"):
         summary[col] = summary[col].astype("Int64")
     for col in ("verdict", "verdict_without_flagged", "robust_test", "robust_outcome",
-                "method", "kind", "flagged_seeds"):
+                "method", "kind", "flagged_seeds", "undecided_why", "verdict_nested"):
         summary[col] = summary[col].astype("string")
     summary["flagged_seeds"] = summary["flagged_seeds"].fillna("")
     summary["kind"] = summary["kind"].fillna("")
@@ -799,6 +861,8 @@ def write_claims(
     *,
     seed: int = Context.seed,
     n_boot: int = Context.n_boot,
+    nested_seeds: Sequence[int] | None = None,
+    nested_episodes: int | None = None,
 ) -> pd.DataFrame:
     """Evaluate ``claims_path`` on ``tables`` and write ``claims.parquet`` (and the detail).
 
@@ -811,6 +875,9 @@ def write_claims(
             :func:`swarmscale.io.provenance` of the run config.
         seed: Base seed of the per-N bootstraps (``report.seed``).
         n_boot: Bootstrap resamples (``report.n_boot``).
+        nested_seeds: Seeds of a study nested in this one (``report.nested_seeds``):
+            ``verdict_nested`` is the verdict the same claims reach on them alone.
+        nested_episodes: The nested study's evaluation episodes (its first ones).
 
     Returns:
         The summary table.
@@ -819,6 +886,14 @@ def write_claims(
     from swarmscale.tables import write_parquet
 
     summary, detail = evaluate_claims(claims_path, tables, seed=seed, n_boot=n_boot)
+    if nested_seeds is not None or nested_episodes is not None:
+        small, _ = evaluate_claims(claims_path, nested_tables(tables, nested_seeds,
+                                                              nested_episodes),
+                                   seed=seed, n_boot=n_boot)
+        verdicts = small.set_index(["claim_id", "task", "role"])["verdict"]
+        keys = list(zip(summary["claim_id"], summary["task"], summary["role"], strict=True))
+        summary["verdict_nested"] = pd.array(
+            [verdicts.get(k) if k[2] == "claim" else None for k in keys], dtype="string")
     meta = dict(metadata or {})
     write_parquet(summary, out_parquet, meta)
     if detail_parquet is not None:

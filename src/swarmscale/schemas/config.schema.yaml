@@ -925,6 +925,23 @@ properties:
         type: string
         minLength: 1
         description: Path of the paper's claims as statistical tests (relative to the working directory).
+      nested_seeds:
+        anyOf:
+        - type: array
+          items:
+            type: integer
+            minimum: 0
+          uniqueItems: true
+          minItems: 1
+        - type: 'null'
+        description: 'Seeds of a study nested in this one (the paper''s 8): the claims table adds its
+          verdicts.'
+      nested_episodes:
+        anyOf:
+        - type: integer
+          minimum: 1
+        - type: 'null'
+        description: Evaluation episodes of that nested study (its first ones); null = all of this study's.
     required:
     - seed
     - n_boot
