@@ -221,6 +221,18 @@ def _claims_html(claims: pd.DataFrame, detail: pd.DataFrame | None) -> str:
 
 
 def _flag_html(row: Mapping[str, Any]) -> str:
+    parts = []
+    nested = row.get("verdict_nested")
+    if isinstance(nested, str) and nested:
+        parts.append(f"<p><b>Nested study (its seeds and first episodes):</b> "
+                     f"{html.escape(nested)}.</p>")
+    why = row.get("undecided_why")
+    if isinstance(why, str) and why:
+        parts.append(f"<p><b>Undecided because:</b> {html.escape(why)}.</p>")
+    return "".join(parts) + _flagged_html(row)
+
+
+def _flagged_html(row: Mapping[str, Any]) -> str:
     flagged = row.get("flagged_seeds")
     if not isinstance(flagged, str) or not flagged:
         return ""
@@ -300,8 +312,10 @@ def claims_table(claims: pd.DataFrame, fmt: str = "rst", with_detail: bool = Tru
                 "(``report/claims.html`` in the results directory).")
         return (f"{summary} {note}\n\n.. raw:: html\n\n"
                 + "\n".join(f"   {line}" for line in body.splitlines()) + "\n")
+    nested = "verdict_nested" in claims and claims["verdict_nested"].notna().any()
     header = ["Claim", "Test", "Unit (n)", "Effect [95% CI]", "Family", "p (Holm)", "Verdict",
-              "Robust (Holm p)", "Flagged seeds", "Without flagged", "Seeds at min. effect"]
+              *(["Nested study"] if nested else []), "Robust (Holm p)", "Flagged seeds",
+              "Without flagged", "Seeds at min. effect", "Undecided because"]
     if with_detail:
         header.append("Detail")
 
@@ -311,10 +325,14 @@ def claims_table(claims: pd.DataFrame, fmt: str = "rst", with_detail: bool = Tru
     lines = [summary, "", "| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
     for r in claims.to_dict("records"):
         without = r.get("verdict_without_flagged")
+        why = r.get("undecided_why")
+        inner = r.get("verdict_nested")
         cells = [_claim_label(r), str(r["test"]), _units_cell(r), _effect_cell(r),
                  str(r.get("family", "")), _fmt(r.get("p_adjusted"), 2), _verdict_text(r),
+                 *([inner if isinstance(inner, str) else ""] if nested else []),
                  _robust_cell(r), str(r.get("flagged_seeds") or ""),
-                 without if isinstance(without, str) else "", _seeds_cell(r)]
+                 without if isinstance(without, str) else "", _seeds_cell(r),
+                 why if isinstance(why, str) else ""]
         if with_detail:
             cells.append(" ".join(str(r.get("detail", "")).split()))
         lines.append("| " + " | ".join(esc(c) for c in cells) + " |")
