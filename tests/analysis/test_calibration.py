@@ -37,6 +37,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import scipy.signal
 
 from swarmscale.analysis import claim_tests, claims, power, robust, stats
 
@@ -483,12 +484,10 @@ def test_onset_tost_null_at_the_band_edge_and_power():
 
 
 def _ar1(rng, seeds, n, phi=0.9, sd=1.0):
+    """Stationary AR(1) rows: x_0 ~ N(0, sd^2 / (1 - phi^2)), x_t = phi x_{t-1} + e_t."""
     e = rng.normal(0, sd, (seeds, n))
-    out = np.empty_like(e)
-    out[:, 0] = e[:, 0] / np.sqrt(1 - phi ** 2)
-    for t in range(1, n):
-        out[:, t] = phi * out[:, t - 1] + e[:, t]
-    return out
+    e[:, 0] /= np.sqrt(1 - phi ** 2)
+    return scipy.signal.lfilter([1.0], [1.0, -phi], e, axis=1)
 
 
 def test_trend_over_episodes_null_with_autocorrelated_curves():
