@@ -1,7 +1,8 @@
 # swarmscale: the two commands of the README, and a few helpers.
 #   make paper   regenerate the paper (creates .venv from environment.lock when missing)
-#   make test    run the test suite (same setup)
+#   make test    run the test suite (same setup), on both cores
 #   make test-fast  unit tests only, the inner loop
+#   make test-serial  the whole suite in one process (no xdist), as a check
 #   make schema  rewrite the config JSON Schema from the config dataclasses
 SHELL := /bin/bash
 PYTHON ?= python3.11
@@ -9,18 +10,23 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed-from-lock
 CORES ?= 2
+# pytest-xdist: one worker per core; the shared smoke run is built once, in the
+# background, beside them (tests/conftest.py). PYTEST_XDIST= runs in one process.
+PYTEST_XDIST ?= -n $(CORES)
 
-.PHONY: paper test test-fast rulegraph smoke lint lock bench clean-results venv test-slurm test-slurm-quick schema
+.PHONY: paper test test-fast test-serial rulegraph smoke lint lock bench clean-results venv test-slurm test-slurm-quick schema
 
 venv: $(STAMP)
 
 # Exact pins, no dependency resolution at install time (--no-deps): what the lock
 # lists is what gets installed, and torch==2.13.0+cpu can only come from the
 # on-disk CPU wheel, never a CUDA build.
+# --no-compile: no .pyc for the ~13 500 modules of the lock at install time (Python writes
+# them on first import, for the modules actually used).
 $(STAMP): environment.lock pyproject.toml
 	@test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
-	$(BIN)/python -m pip install --quiet --no-deps -r environment.lock
-	$(BIN)/python -m pip install --quiet --no-deps --no-build-isolation -e .
+	$(BIN)/python -m pip install --quiet --no-compile --no-deps -r environment.lock
+	$(BIN)/python -m pip install --quiet --no-compile --no-deps --no-build-isolation -e .
 	$(BIN)/python -m pip check
 	@touch $@
 
@@ -28,12 +34,17 @@ paper: $(STAMP)
 	$(BIN)/snakemake --cores $(CORES) --workflow-profile workflow/profiles/default
 	$(BIN)/snakemake --cores $(CORES) --workflow-profile workflow/profiles/default --report results/report.html
 
+# The whole suite; the slowest 25 tests close the output.
 test: $(STAMP)
-	$(BIN)/python -m pytest -q
+	$(BIN)/python -m pytest -q $(PYTEST_XDIST) --durations=25
 
-# The inner loop: unit tests only (no DAG runs, no long compiles).
+# The inner loop: unit tests only (no DAG runs, no inductor compiles).
 test-fast: $(STAMP)
-	$(BIN)/python -m pytest -q -m "not e2e and not slow"
+	$(BIN)/python -m pytest -q $(PYTEST_XDIST) -m "not e2e and not slow"
+
+# The same suite in one process: the fixtures must not depend on xdist.
+test-serial: $(STAMP)
+	$(BIN)/python -m pytest -q -p no:xdist --durations=25
 
 smoke: $(STAMP)
 	$(BIN)/snakemake --cores $(CORES) --configfile config/smoke.yaml --directory . 
@@ -63,8 +74,9 @@ test-slurm: $(STAMP)
 	scripts/slurm/test-slurm.sh $(SLURM_ARGS)
 
 # The CI-sized variant: only results/tables/{train,eval}.parquet, no separate clean Slurm run.
+# SLURM_ARGS="--reference DIR" compares with an earlier local smoke run (what .ci/run does).
 test-slurm-quick: $(STAMP)
-	scripts/slurm/test-slurm.sh --quick
+	scripts/slurm/test-slurm.sh --quick $(SLURM_ARGS)
 
 lock:
 	scripts/lock.sh

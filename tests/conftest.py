@@ -1,31 +1,65 @@
-"""Shared fixtures: the paper config; the whole smoke DAG, run once per session."""
+"""Shared fixtures: the paper config; the whole smoke DAG, run once per test session.
+
+The expensive things of the suite are built once per session and shared:
+
+- ``smoke_run``: a workflow copy on which the whole smoke DAG
+  (``config/smoke.yaml``) and its report have run. A test that only *reads* its
+  outputs takes the fixture; a test that must *change* a run (kill and resume,
+  a corrupted file) takes it too and works on ``copy_run(smoke_run, tmp_path /
+  "run")``, never on the shared directory itself.
+- ``paper_config``: ``config/config.yaml`` read once.
+
+The smoke run is built in the background (``tests/_smoke.py``): as soon as
+collection shows that a selected test uses ``smoke_run``, the DAG starts beside
+the tests, and the fixture waits for it only when a test that needs it comes up.
+It lives in a directory that every xdist worker of the session sees (the parent
+of the workers' basetemps), behind a file lock, so that it is built once per
+session whatever the number of workers, and once when run serially (``-p
+no:xdist`` or ``-n 0``). Under xdist (``make test`` runs ``-n 2``) the tests are
+ordered so that the long ones start first (``e2e``, then ``slow``, then the rest)
+and the users of the smoke run come last, when it is ready.
+
+``SWARMSCALE_SMOKE_DIR`` puts the shared run into that directory instead
+(``.ci/run`` does, and hands it to the Slurm check as its local reference). It
+must be empty or hold a smoke run of an earlier session (which is replaced: each
+session builds its own).
+"""
 
 from __future__ import annotations
 
 import copy
 import os
 import shutil
+import signal
 import subprocess
 import sys
+import uuid
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
+import _smoke
 import pytest
+from _smoke import COPY_IGNORE, ROOT, SMOKE, TIMEOUT, copy_workflow
 
-ROOT = Path(__file__).resolve().parents[1]
+__all__ = ["COPY_IGNORE", "ROOT", "SMOKE", "TIMEOUT", "copy_run", "copy_workflow", "snakemake"]
+
 SNAKEMAKE = [sys.executable, "-m", "snakemake"]
-SMOKE = ["--cores", "2", "--configfile", "config/smoke.yaml"]
-COPY_IGNORE = shutil.ignore_patterns(
-    ".git", ".venv", "results", ".snakemake", "__pycache__", "*.egg-info",
-    ".pytest_cache", ".ruff_cache", ".gl", "dist", "build",
-)
-TIMEOUT = float(os.environ.get("SWARMSCALE_E2E_TIMEOUT", "1800"))
+#: The fixture whose users wait for the shared smoke run.
+SMOKE_FIXTURE = "smoke_run"
+# One id per test session, the same in every xdist worker of it.
+SESSION = os.environ.get("PYTEST_XDIST_TESTRUNUID") or uuid.uuid4().hex
+# The build this process started, if it did (it waits for it before it exits).
+_builder: subprocess.Popen | None = None
 
 
-def copy_workflow(dest: Path) -> Path:
-    """A copy of the repository's workflow (no results, no state) at ``dest``."""
-    shutil.copytree(ROOT, dest, ignore=COPY_IGNORE, symlinks=True)
+def copy_run(run: Path, dest: Path) -> Path:
+    """A copy of a finished workflow run (results and Snakemake state included) at ``dest``.
+
+    File times are kept, so Snakemake finds the copy as complete as the original;
+    a test then deletes or changes what it needs rerun.
+    """
+    shutil.copytree(run, dest, symlinks=True)
     return dest
 
 
@@ -39,13 +73,72 @@ def snakemake(workdir: Path, *args: str, check: bool = True) -> subprocess.Compl
     return proc
 
 
+def _shared_dir(config: pytest.Config) -> Path:
+    """Where the session's smoke run lives: seen by every xdist worker of the session."""
+    chosen = os.environ.get("SWARMSCALE_SMOKE_DIR")
+    if chosen:
+        return Path(chosen).resolve()
+    base = config._tmp_path_factory.getbasetemp()  # what the tmp_path_factory fixture uses
+    # xdist workers get <basetemp>/popen-gwN; the parent is the session's own
+    session = base.parent if os.environ.get("PYTEST_XDIST_WORKER") else base
+    return session / "smoke_run"
+
+
+def _start_smoke_run(config: pytest.Config) -> None:
+    global _builder
+    started = _smoke.start(_shared_dir(config), SESSION)
+    _builder = started or _builder
+
+
+def _uses_smoke_run(item: pytest.Item) -> bool:
+    return SMOKE_FIXTURE in getattr(item, "fixturenames", ())
+
+
+@pytest.hookimpl(trylast=True)  # after -m/-k deselection: only what will run counts
+def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    """Start the smoke run if a selected test needs it; under xdist, long tests first."""
+    if os.environ.get("PYTEST_XDIST_WORKER"):
+
+        def rank(item: pytest.Item) -> int:
+            if _uses_smoke_run(item):
+                return 3  # last: by then the background build is done
+            if item.get_closest_marker("e2e"):
+                return 0
+            return 1 if item.get_closest_marker("slow") else 2
+
+        items.sort(key=rank)  # stable: the file order within each rank
+    planning = config.option.collectonly or config.option.setupplan
+    if not planning and any(_uses_smoke_run(item) for item in items):
+        try:
+            _start_smoke_run(config)
+        except _smoke.SmokeRunError as err:
+            raise pytest.UsageError(str(err)) from None
+
+
+def pytest_sessionfinish(session: pytest.Session, exitstatus: int) -> None:
+    """Wait for a build this process started (other workers may need it); stop it if aborted."""
+    if _builder is None or _builder.poll() is not None:
+        return
+    if exitstatus == pytest.ExitCode.INTERRUPTED:
+        os.killpg(_builder.pid, signal.SIGTERM)
+    _builder.wait()
+
+
 @pytest.fixture(scope="session")
-def smoke_run(tmp_path_factory) -> Path:
-    """A workflow copy on which the whole smoke DAG and its report have run."""
-    work = copy_workflow(tmp_path_factory.mktemp("smoke") / "wf")
-    snakemake(work, *SMOKE)
-    snakemake(work, *SMOKE, "--report", "results/report.html")
-    return work
+def smoke_run(pytestconfig: pytest.Config) -> Path:
+    """A workflow copy on which the whole smoke DAG and its report have run (read only).
+
+    Started in the background at collection; this waits for it. A failed build
+    fails every test that asks for it with the same message.
+    """
+    shared = _shared_dir(pytestconfig)
+    state = _smoke.read_state(shared)
+    if state is None or state["session"] != SESSION:  # asked for without being collected
+        _start_smoke_run(pytestconfig)
+    try:
+        return _smoke.wait(shared, SESSION)
+    except _smoke.SmokeRunError as err:
+        pytest.fail(str(err))
 
 
 @pytest.fixture(scope="session")

@@ -20,7 +20,7 @@ def test_lock_pins_everything_exactly_and_no_cuda():
     assert all("==" in ln for ln in lines), [ln for ln in lines if "==" not in ln]
     names = {ln.split("==")[0].lower() for ln in lines}
     for needed in ("snakemake", "torch", "torch-geometric", "vmas", "pandas", "pyarrow",
-                   "seaborn", "scipy", "statsmodels", "mcap", "pytest",
+                   "seaborn", "scipy", "statsmodels", "mcap", "pytest", "pytest-xdist",
                    "snakemake-executor-plugin-slurm"):
         assert needed in names, needed
     assert "torch==2.13.0+cpu" in lines
