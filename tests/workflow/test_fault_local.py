@@ -5,12 +5,16 @@ crashed node, an OOM kill or a pre-empted CI runner does) must leave nothing
 that a rerun takes for a finished output, and the resumed run must produce
 tables value-identical to an uninterrupted run.
 
-The test works on two copies of the workflow in a temporary directory, so it
-neither reads nor writes the repository's ``results/``. It takes a few smoke
-runs' worth of time; run it with ``pytest -m e2e tests/workflow/test_fault_local.py``.
-``SWARMSCALE_E2E_TIMEOUT`` (seconds per Snakemake run, default 1800) bounds
-each run; ``SWARMSCALE_E2E_KILL_AFTER`` (default 5 s) is how long a train job
-runs before the kill.
+The test works on a copy of the session's shared smoke run (``conftest.smoke_run``)
+in a temporary directory, so it neither reads nor writes the repository's
+``results/`` nor recomputes what the shared run already did: the copy loses
+one ``train`` job's outputs (every seed of the first task's first main
+variant), its evaluation and everything built from all jobs, so the killed run
+has that job and what depends on it to do, and the resumed run's tables are
+compared with the shared run's. ``SWARMSCALE_E2E_TIMEOUT`` (seconds per Snakemake run, default
+1800) bounds each run; ``SWARMSCALE_E2E_KILL_AFTER`` (default 5 s) is how long
+the train job runs before the kill. ``SWARMSCALE_E2E_REPO`` points the test at
+another workflow (a stand-in DAG): it then starts from an empty copy of it.
 """
 
 from __future__ import annotations
@@ -27,6 +31,7 @@ from pathlib import Path
 import psutil
 import pytest
 
+from conftest import ROOT, copy_run
 from swarmscale.compare import tables_equal
 
 pytestmark = pytest.mark.e2e
@@ -171,17 +176,48 @@ def _train_outputs(job: dict[str, str]) -> list[str]:
     return [p.strip() for p in job.get("output", "").split(",") if p.strip()]
 
 
+# What the train and evaluate jobs of one (task, variant) write; every other entry of
+# results/ is built from all of them (tables, statistics, figures, manifest, archive).
+PER_JOB = ("train", "eval", "bench", "logs", "benchmarks")
+
+
+def _forget_one_train_job(run: Path) -> str:
+    """Make ``run`` a run that has not yet trained one job; that job's output folder.
+
+    Deletes the outputs of every seed of the first task's first main variant, its
+    evaluation and everything built from all jobs. Deleting the training alone
+    would not do: Snakemake does not rerun a job whose consumers are all present.
+    """
+    from swarmscale.config import load_config, validate_config
+
+    study = validate_config(load_config([run / "config/config.yaml", run / "config/smoke.yaml"]))
+    job = f"task={study.tasks[0]}/variant={study.variants[0]}"
+    for stage in ("train", "eval"):
+        assert (run / "results" / stage / job).is_dir(), f"the shared run has no {stage}/{job}"
+        shutil.rmtree(run / "results" / stage / job)
+    for entry in (run / "results").iterdir():
+        if entry.name not in PER_JOB:
+            shutil.rmtree(entry) if entry.is_dir() else entry.unlink()
+    return f"results/train/{job}"
+
+
 def test_kill_minus_nine_mid_train_then_resume_gives_identical_tables(
-    tmp_path: Path, request: pytest.FixtureRequest
+    tmp_path: Path, smoke_run: Path
 ) -> None:
     _need_dag()
-    killed = _copy_workflow(tmp_path / "killed")
+    if REPO == ROOT:  # the shared run, less one train job and the tables built from it
+        killed = copy_run(smoke_run, tmp_path / "killed")
+        forgotten = _forget_one_train_job(killed)
+    else:
+        killed, forgotten = _copy_workflow(tmp_path / "killed"), None
 
     # 1. Kill -9 the whole Snakemake process group while a train job runs.
     victim, kill_time, killed_log = _kill_during_train(killed)
     outputs = _train_outputs(victim)
     assert outputs, f"could not read the killed job's outputs from:\n{killed_log[-3000:]}"
     assert any(o.endswith("policy.pt") for o in outputs), outputs
+    if forgotten is not None:
+        assert all(o.startswith(forgotten) for o in outputs), (outputs, forgotten)
     assert not (killed / "results/tables/train.parquet").exists(), "DAG finished before the kill"
 
     # 2. Nothing the killed job left is taken for complete: without
@@ -220,11 +256,5 @@ def test_kill_minus_nine_mid_train_then_resume_gives_identical_tables(
     _check_ok(done, "dry run after the resume")
     assert "Nothing to be done" in done.stdout + done.stderr, done.stdout[-3000:]
 
-    # 4. Same values as a run that was never interrupted: the session's shared
-    #    smoke run (conftest.smoke_run) when there is one, else our own.
-    try:
-        clean = Path(request.getfixturevalue("smoke_run"))
-    except pytest.FixtureLookupError:
-        clean = _copy_workflow(tmp_path / "clean")
-        _check_ok(_run(clean), "uninterrupted run")
-    assert tables_equal(clean, killed, tables=("train", "eval")) == []
+    # 4. Same values as the run that was never interrupted: the session's shared smoke run.
+    assert tables_equal(smoke_run, killed, tables=("train", "eval")) == []
