@@ -1,7 +1,11 @@
 """The per-seed training rule (scale-aware variants) runs through its adapter.
 
 The smoke study has no scale-aware variant, so without this test the rule
-``train_seed`` would only ever run in the full paper study.
+``train_seed`` would only ever run in the full paper study. The variant draws its
+training N from [9, 10] here instead of the paper's [5, 15]: the rule, its adapter
+and the compiled scale-aware learner are the same, but each drawn N costs inductor
+compilations of its own (about three graphs per size, tens of seconds on a cold
+cache), so two sizes keep the test at a fraction of the cost of up to four.
 """
 
 import pandas as pd
@@ -12,6 +16,8 @@ from conftest import copy_workflow, snakemake
 pytestmark = pytest.mark.e2e
 
 SCALE = """
+variants:
+  scale_aware: {n_agents_range: [9, 10]}
 ablations:
   seeds: [1]
   groups: {scale: [dgql, scale_aware]}
