@@ -1,5 +1,6 @@
 """ShapeCompiled: one compile per signature; inductor's outer-loop-fusion bug is retried cleanly."""
 
+import pytest
 import torch
 
 from swarmscale.learn import inductor
@@ -16,6 +17,7 @@ def _inputs(rows, cols):
     return torch.randn(rows, cols), y
 
 
+@pytest.mark.slow  # inductor compiles: seconds each on a cold cache
 def test_compiles_once_per_signature_and_matches_eager():
     f = ShapeCompiled(_fn, "softmax")
     x, y = _inputs(3, 4)
@@ -26,6 +28,7 @@ def test_compiles_once_per_signature_and_matches_eager():
     assert len(f.cache) == 2
 
 
+@pytest.mark.slow  # inductor compiles: seconds each on a cold cache
 def test_graphs_get_a_cpp_wrapper_with_the_python_wrappers_values_bitwise(monkeypatch):
     import torch._inductor as ti
     import torch._inductor.config as inductor_config
@@ -48,7 +51,12 @@ def test_graphs_get_a_cpp_wrapper_with_the_python_wrappers_values_bitwise(monkey
     torch.testing.assert_close(with_cpp, _fn(x, y))
 
 
-def test_warns_once_when_signatures_keep_coming(caplog):
+def test_warns_once_when_signatures_keep_coming(caplog, monkeypatch):
+    import torch._inductor as ti
+
+    # the count of signatures is what is checked, not inductor: each traced graph runs as
+    # it is (a C++ compilation per signature would cost seconds each on a cold cache)
+    monkeypatch.setattr(ti, "compile", lambda graph, inputs: graph)
     f = ShapeCompiled(_fn, "softmax", warn_after=2)
     with caplog.at_level("WARNING", logger="swarmscale.learn.inductor"):
         for rows in (2, 3):
@@ -61,6 +69,7 @@ def test_warns_once_when_signatures_keep_coming(caplog):
     assert "[(4, 4), (4, 4)]" in warnings[0]  # names the shapes of the signature that tipped it
 
 
+@pytest.mark.slow  # inductor compiles: seconds each on a cold cache
 def test_codegen_key_error_is_retried_with_a_fresh_trace_without_outer_loop_fusion(monkeypatch):
     import torch._inductor as ti
     from torch._inductor.codegen.cpp import CppScheduling
@@ -85,7 +94,6 @@ def test_codegen_key_error_is_retried_with_a_fresh_trace_without_outer_loop_fusi
 
 
 def test_other_compile_errors_are_not_swallowed(monkeypatch):
-    import pytest
     import torch._inductor as ti
 
     monkeypatch.setattr(ti, "compile", lambda g, i: (_ for _ in ()).throw(RuntimeError("boom")))

@@ -411,7 +411,7 @@ def test_final_checkpoint_keeps_the_last_weights(tmp_path):
     assert meta_best["best_episode"] == result.best_episode
 
 
-@pytest.mark.parametrize("compile_", [False, True])
+@pytest.mark.parametrize("compile_", [False, pytest.param(True, marks=pytest.mark.slow)])
 def test_authors_network_and_graph_train(tmp_path, compile_):
     """Complete training graph with the (0, 0) edge, agent-index feature, GAT without loops."""
     # the obstacle task at the paper's widths: the graph on which torch 2.13's C++ outer-loop
