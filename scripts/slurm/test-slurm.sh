@@ -37,6 +37,9 @@
 # SWARMSCALE_TEST_TIMEOUT (seconds to wait for a running train job, 900),
 # SWARMSCALE_TEST_CANCEL_AFTER (seconds a train job has run when it is
 # cancelled, 8: past the job's Snakemake start-up, inside the training),
+# SWARMSCALE_TEST_POLL (seconds from a submission, or from a status poll that saw
+# a job end, to the next squeue poll: 2; the profile's 10 suits a real cluster, but
+# here a job takes seconds to a minute and is seen done only at the next poll),
 # SWARMSCALE_SLURM_DIR (cluster state dir, as for cluster.sh).
 set -euo pipefail
 
@@ -45,6 +48,7 @@ CLUSTER="$REPO/scripts/slurm/cluster.sh"
 CONFIGFILE="${SWARMSCALE_TEST_CONFIG:-config/smoke.yaml}"
 WAIT_TIMEOUT="${SWARMSCALE_TEST_TIMEOUT:-900}"
 CANCEL_AFTER="${SWARMSCALE_TEST_CANCEL_AFTER:-8}"
+POLL="${SWARMSCALE_TEST_POLL:-2}"
 STATE_DIR="${SWARMSCALE_SLURM_DIR:-/var/lib/swarmscale-slurm}"
 JOBCOMP="$STATE_DIR/log/jobcomp.log"
 SLURM_PROFILE=workflow/profiles/slurm
@@ -215,7 +219,8 @@ for table in train eval; do
 done
 
 # Targets first: --configfile takes every word after it.
-SLURM_ARGS=("${TARGETS[@]}" --workflow-profile "$SLURM_PROFILE" --configfile "$CONFIGFILE")
+SLURM_ARGS=("${TARGETS[@]}" --workflow-profile "$SLURM_PROFILE"
+    --slurm-init-seconds-before-status-checks "$POLL" --configfile "$CONFIGFILE")
 
 # 3. Clean Slurm run -------------------------------------------------------------
 T_SLURM=0
