@@ -71,7 +71,11 @@ def count_file(path: Path) -> Counter:
 def count(paths: list[Path]) -> dict[str, Counter]:
     """Counts per file (relative to the repository) for every ``*.py`` under ``paths``."""
     files = sorted({f for p in paths for f in ([p] if p.is_file() else p.rglob("*.py"))})
-    return {str(f.resolve().relative_to(ROOT)): count_file(f) for f in files}
+    def name(f: Path) -> str:
+        f = f.resolve()
+        return str(f.relative_to(ROOT)) if f.is_relative_to(ROOT) else str(f)
+
+    return {name(f): count_file(f) for f in files}
 
 
 def checks(c: Counter) -> int:
