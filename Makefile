@@ -21,12 +21,10 @@ venv: $(STAMP)
 # Exact pins, no dependency resolution at install time (--no-deps): what the lock
 # lists is what gets installed, and torch==2.13.0+cpu can only come from the
 # on-disk CPU wheel, never a CUDA build.
-# --no-compile: no .pyc for the ~13 500 modules of the lock at install time (Python writes
-# them on first import, for the modules actually used).
 $(STAMP): environment.lock pyproject.toml
 	@test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
-	$(BIN)/python -m pip install --quiet --no-compile --no-deps -r environment.lock
-	$(BIN)/python -m pip install --quiet --no-compile --no-deps --no-build-isolation -e .
+	$(BIN)/python -m pip install --quiet --no-deps -r environment.lock
+	$(BIN)/python -m pip install --quiet --no-deps --no-build-isolation -e .
 	$(BIN)/python -m pip check
 	@touch $@
 
