@@ -41,6 +41,8 @@ import scipy.signal
 
 from swarmscale.analysis import claim_tests, claims, power, robust, stats
 
+pytestmark = pytest.mark.slow  # each test simulates >= 400 studies: make test, not test-fast
+
 CLAIMS = {c["id"]: c for c in claims.load_claims(
     Path(__file__).resolve().parents[2] / "config" / "claims.yaml")}
 

@@ -47,6 +47,7 @@ adjusted alpha. Rank-based and per-seed companions of every test live in
 
 from __future__ import annotations
 
+import functools
 import logging
 import math
 import warnings
@@ -153,7 +154,8 @@ def _inv_chi2(dfs: tuple[float, ...]) -> np.ndarray:
     return _INV_CHI2[dfs]
 
 
-def _gen_scale(terms: Sequence[VarianceTerm]) -> np.ndarray | float | None:
+@functools.lru_cache(maxsize=512)
+def _gen_scale(terms: tuple[VarianceTerm, ...]) -> np.ndarray | float | None:
     """Conditional SD of the generalised T per chi-square draw (a float with one t part).
 
     Returns None when the variance is not positive; for a single finite-df part
@@ -190,7 +192,7 @@ def generalized_sf(t: float, terms: Sequence[VarianceTerm]) -> float:
     one = _single_t_df(terms)
     if one is not None:
         return float(scipy.stats.t.sf(t, one) if np.isfinite(one) else scipy.stats.norm.sf(t))
-    scale = _gen_scale(terms)
+    scale = _gen_scale(tuple(terms))
     if scale is None:
         raise ValueError("terms: need a positive variance")
     return float(np.mean(scipy.special.ndtr(-t / scale)))
@@ -202,7 +204,7 @@ def generalized_ppf(prob: float, terms: Sequence[VarianceTerm], start: float = 0
     if one is not None:
         return float(scipy.stats.t.ppf(prob, one) if np.isfinite(one)
                      else scipy.stats.norm.ppf(prob))
-    scale = _gen_scale(terms)
+    scale = _gen_scale(tuple(terms))
     if scale is None:
         raise ValueError("terms: need a positive variance")
     q = float(start)
