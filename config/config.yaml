@@ -18,6 +18,7 @@ env:                       # physics and episode settings shared by both tasks
   drag: 0.25               # linear drag (VMAS default)
   u_range: 1.0             # force per axis of a discrete action (VMAS default)
   contact_margin: 0.01     # distance in m within which bodies count as touching (our choice)
+  grid_offsets: float32    # start-grid offsets computed in float32 | float64 (authors' code: double, then added)
 
 tasks:
   go_to_position:
@@ -59,6 +60,7 @@ model:                     # graph Q-network (Section 5.2)
   k: 5                     # neighbours per agent, k-NN recomputed every step (paper: 5)
   train_graph: knn         # graph of training and validation: knn (paper) | complete (authors: all others + (0, 0))
   test_graph: knn          # graph of evaluation: knn (paper, decentralised) | authors (k nearest incl. self, both directions)
+  test_ties: index         # ties in the authors' test graph: index (stable sort, lower index) | topk (their torch.topk)
   n_obs: 6                 # observation [x, y, vx, vy, gx, gy] (paper); 7 with tasks.*.index_feature
   n_actions: 9             # discrete translations (paper: 9)
 
@@ -96,6 +98,13 @@ evaluate:                  # zero-shot evaluation (Section 5.2)
   distance_threshold: 0.2  # mean goal distance defining time_to_threshold, in m
   record_episodes: 4       # episodes per job copied to positions.parquet (figures)
   hit_radius: 0.3          # obstacle_hits: centre distance in m counted as a hit (the authors' count)
+  starts: suite            # start centres: suite (from seed + e) | authors (their 8 test starts per task, seed 6967)
+
+imports:                   # main variants whose policies are read from files instead of trained
+  variants: []             # imported variants (config/published_policies.yaml: [dgql], the authors' published policies)
+  dir: null                # directory of the files; on the command line: --config imports="{dir: DIR}"
+  format: authors          # file layout: authors (their state dict: conv1 = GATConv, lin1, lin2)
+  files: null              # file name per task with {seed}; null = experiment_GoTo-seed_{seed}.pth, experiment_ObstacleAvoidance-seed_{seed}.pth
 
 variants:                  # name -> flat overrides of model/train/task keys (README: Add an ablation)
   dgql: {}                 # the paper policy: Table 2 as above

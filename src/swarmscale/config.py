@@ -43,9 +43,10 @@ from swarmscale.fields import (
 )
 
 __all__ = [
-    "AGGREGATORS", "BASELINES", "TASKS", "AblationsSection", "BenchConfig", "ConfigError",
-    "EvalConfig", "ModelConfig", "ReportConfig", "RunConfig", "StudyConfig", "StudySection",
-    "TaskConfig", "TrainConfig", "load_config", "schema_from_dataclasses", "validate_config",
+    "AGGREGATORS", "AUTHORS_FILES", "AUTHORS_MODEL", "BASELINES", "TASKS", "AblationsSection",
+    "BenchConfig", "ConfigError", "EvalConfig", "ImportsSection", "ModelConfig", "ReportConfig",
+    "RunConfig", "StudyConfig", "StudySection", "TaskConfig", "TrainConfig",
+    "authors_model_mismatches", "load_config", "schema_from_dataclasses", "validate_config",
 ]
 
 TaskName = Literal["go_to_position", "obstacle_avoidance"]
@@ -104,6 +105,10 @@ class TaskConfig:
     """Force magnitude per axis of a discrete action (VMAS default)."""
     contact_margin: float = setting(0.01, ge=0, env=True)
     """Extra distance (metres) within which two bodies count as in contact."""
+    grid_offsets: Literal["float32", "float64"] = setting("float32", env=True, optional=True)
+    """Precision of the start-grid offsets (column or row - (count - 1) / 2) * spacing before
+    they are added to the float32 centre: float32 (computed in float32) or float64 (computed in
+    double precision, then added: the authors' code); they differ by up to 6e-8 m."""
     reward: Literal["individual", "shared"] = setting("individual", optional=True)
     """What each agent learns from: individual (its own Eq. 16/17 reward, the paper) or shared
     (the swarm's sum, every agent the same value: the authors' Go-to-Position reward)."""
@@ -188,6 +193,10 @@ class ModelConfig:
     test_graph: Literal["knn", "authors"] = "knn"
     """Graph of evaluation: knn (the paper, decentralised execution of Algorithm 2) or authors
     (k nearest including self, every edge in both directions, plus (0, 0); duplicates count)."""
+    test_ties: Literal["index", "topk"] = setting("index", optional=True)
+    """How the authors' test graph picks among agents at equal distance: index (a stable sort,
+    the lower index first) or topk (torch.topk(largest=False) over ||p_j - p_i|| as the
+    authors' code computes them, neighbours and edges in their order); test_graph: authors."""
     n_obs: Literal[6, 7] = 6
     """Observation width [x, y, vx, vy, gx, gy] (fixed by the tasks); 7 with the agent-index
     feature (index_feature)."""
@@ -196,6 +205,9 @@ class ModelConfig:
 
     def __post_init__(self) -> None:
         check_fields(self)
+        if self.test_ties == "topk" and self.test_graph != "authors":
+            raise ConfigError("test_ties: topk is the authors' rule for their test graph; it "
+                              f"needs test_graph: authors (got {self.test_graph!r})")
 
 
 @dataclass(frozen=True)
@@ -302,9 +314,20 @@ class EvalConfig:
     hit_radius: float = setting(0.3, gt=0)
     """Centre distance to the obstacle (metres) within which an agent-step counts as a hit in
     obstacle_hits: the authors' count (surface distance <= 0.2 with their 0.05 m obstacle)."""
+    starts: Literal["suite", "authors"] = setting("suite", optional=True)
+    """Start centres of the evaluation episodes: suite (episode e from the seed seed + e) or
+    authors (the authors' 8 test centres per task, their environment seed 6967, replayed from
+    swarmscale/data/authors_test_starts.csv; episodes <= 8). Both are the same at every N."""
 
     def __post_init__(self) -> None:
         check_fields(self, "evaluate.")
+        if self.starts == "authors":
+            from swarmscale.starts import authors_test_episodes
+
+            have = authors_test_episodes()
+            if self.episodes > have:
+                raise ConfigError(f"evaluate.episodes: starts: authors replays the authors' "
+                                  f"{have} test starts per task, got episodes: {self.episodes}")
 
 
 @dataclass(frozen=True)
@@ -402,6 +425,70 @@ class StudySection:
 
     def __post_init__(self) -> None:
         check_fields(self, "study.")
+
+
+AUTHORS_MODEL: dict[str, Any] = {"aggregator": "gat", "layers": 1, "self_loops": False,
+                                 "activation": "tanh", "head_layers": 1, "n_obs": 7}
+"""The :class:`ModelConfig` values of the authors' network (conv1 = GATConv without added
+self-loops, tanh, lin1, ReLU, lin2; 6 observation values and the agent index); its head is
+as wide as its GAT layer (lin1 = Linear(hidden, hidden))."""
+
+
+def authors_model_mismatches(model: ModelConfig) -> list[str]:
+    """Where ``model`` is not the authors' architecture, one ``key: ...`` line each."""
+    out = [f"model.{key}: the authors' network has {want!r}, this config {getattr(model, key)!r}"
+           for key, want in AUTHORS_MODEL.items() if getattr(model, key) != want]
+    if model.head_hidden != model.hidden:
+        out.append(f"model.head_hidden: the authors' lin1 is Linear(hidden, hidden), so "
+                   f"head_hidden must equal hidden ({model.hidden}), got {model.head_hidden}")
+    return out
+
+
+AUTHORS_FILES: dict[str, str] = {
+    "go_to_position": "experiment_GoTo-seed_{seed}.pth",
+    "obstacle_avoidance": "experiment_ObstacleAvoidance-seed_{seed}.pth",
+}
+"""File name of the authors' published policy of each task (``{seed}``: the training seed)."""
+
+
+@dataclass(frozen=True)
+class ImportsSection:
+    """Main variants whose policies are read from files, not trained (the ``imports:`` section)."""
+
+    variants: tuple[str, ...] = setting((), min_items=0, pattern=NAME)
+    """Main variants (of study.variants) whose policy of each task and seed is imported from a
+    file in dir (rule import_policy) instead of trained; they have no training curve."""
+    dir: str | None = setting(None, min_length=1)
+    """Directory of the files (absolute, or relative to the working directory); the DAG needs it
+    when variants is not empty: --config imports="{dir: DIR}" names it on the command line."""
+    format: Literal["authors"] = "authors"
+    """Layout of the files: authors (the state dict of the authors' public code, conv1 = GATConv,
+    lin1, lin2; swarmscale.policy.authors maps it onto the study's model)."""
+    files: dict[str, str] | None = None
+    """File name per task, {seed} standing for the training seed; null = the authors' names
+    (experiment_GoTo-seed_{seed}.pth, experiment_ObstacleAvoidance-seed_{seed}.pth)."""
+
+    def __post_init__(self) -> None:
+        check_fields(self, "imports.")
+        for task, name in (self.files or {}).items():
+            if task not in TASKS:
+                raise ConfigError(f"imports.files: unknown task {task!r}; expected some of "
+                                  f"{TASKS}")
+            if "{seed}" not in name or name.replace("{seed}", "").count("{"):
+                raise ConfigError(f"imports.files.{task}: a file name with one {{seed}} "
+                                  f"placeholder and no other braces, got {name!r}")
+
+    @classmethod
+    def from_dict(cls, raw: Mapping[str, Any] | None) -> ImportsSection:
+        """Build from the ``imports:`` section (absent: nothing imported), naming unknown keys."""
+        return _from_section(cls, raw, "imports")
+
+    def file_name(self, task: str, seed: int) -> str:
+        """The file of one task and seed, relative to :attr:`dir`."""
+        names = AUTHORS_FILES if self.files is None else self.files
+        if task not in names:
+            raise ConfigError(f"imports.files: no file name for task {task!r}")
+        return names[task].replace("{seed}", str(int(seed)))
 
 
 @dataclass(frozen=True)
@@ -518,6 +605,8 @@ class StudyConfig:
     """Statistics and figure settings of the report."""
     results: str = setting("results", min_length=1)
     """Directory every output of the DAG is written under (a profile can move it)."""
+    imports: ImportsSection = field(default_factory=ImportsSection)
+    """Main variants whose policies are imported from files instead of trained."""
 
     @classmethod
     def from_dict(cls, cfg: Mapping[str, Any]) -> StudyConfig:
@@ -562,7 +651,21 @@ class StudyConfig:
             bench=BenchConfig.from_dict(cfg.get("bench")),
             report=ReportConfig.from_dict(cfg.get("report")),
             results=str(cfg.get("results", "results")),
+            imports=ImportsSection.from_dict(cfg.get("imports")),
         )
+        for name in self.imports.variants:
+            if name not in self.variants:
+                raise ConfigError(f"imports.variants: {name!r} is not a main variant; imported "
+                                  "policies replace the training of study.variants "
+                                  f"{self.variants}")
+        for task in self.tasks:
+            self.imports.file_name(task, 0)  # every task of the study has a file name
+        for name in self.imports.variants:  # the files' layout must fit the variant's model
+            bad = authors_model_mismatches(self.resolve(name)[0])
+            if bad:
+                raise ConfigError(f"imports: variant {name!r} reads the authors' layout, but\n  "
+                                  + "\n  ".join(bad) + "\n(config/published_policies.yaml "
+                                  "sets their network)")
         for name in overrides:  # resolve every variant once so bad overrides fail now
             self.resolve(name)
             for task in self.tasks:
@@ -691,10 +794,11 @@ class StudyConfig:
         return (run.task, run.model, run.train) != (self.task_configs[task], self.model,
                                                      self.train)
 
-    def train_jobs(self) -> list[tuple[str, str, int]]:
-        """Every (task, variant, seed) to train: main variants x seeds, ablations x their seeds.
+    def policy_jobs(self) -> list[tuple[str, str, int]]:
+        """Every (task, variant, seed) with a policy: main variants x seeds, ablations x theirs.
 
         Ablation variants that change nothing for a task (:meth:`applies`) are left out there.
+        A policy is trained (:meth:`train_jobs`) or imported (:meth:`is_imported`).
         """
         jobs = [(t, v, s) for t in self.tasks for v in self.variants for s in self.seeds]
         jobs += [
@@ -703,9 +807,47 @@ class StudyConfig:
         ]
         return jobs
 
+    def train_jobs(self) -> list[tuple[str, str, int]]:
+        """Every (task, variant, seed) to train: :meth:`policy_jobs` less the imported ones."""
+        return [(t, v, s) for t, v, s in self.policy_jobs() if not self.is_imported(v)]
+
+    def is_imported(self, variant: str) -> bool:
+        """Whether a variant's policies are imported from files (``imports.variants``)."""
+        return variant in self.imports.variants
+
+    def import_source(self, task: str, seed: int) -> Path:
+        """The file an imported policy of ``task`` and ``seed`` is read from."""
+        if self.imports.dir is None:
+            raise ConfigError("imports.dir: not set; no policy is imported")
+        return Path(self.imports.dir) / self.imports.file_name(task, seed)
+
+    def check_imports(self) -> None:
+        """Fail naming every policy file of an imported variant that does not exist.
+
+        Called when the DAG is parsed and by ``swarmscale validate``, before any job runs.
+
+        Raises:
+            ConfigError: Listing the missing files (and the directory, if it is missing).
+        """
+        if not self.imports.variants:
+            return
+        if self.imports.dir is None:
+            raise ConfigError(f"imports.dir: required for the imported variant(s) "
+                              f"{list(self.imports.variants)}: the directory of their policy "
+                              'files (--config imports="{dir: DIR}")')
+        where = Path(self.imports.dir)
+        if not where.is_dir():
+            raise ConfigError(f"imports.dir: {where} is not a directory (the policy files of "
+                              f"{list(self.imports.variants)})")
+        missing = [str(self.import_source(t, s)) for t, v, s in self.policy_jobs()
+                   if self.is_imported(v) and not self.import_source(t, s).is_file()]
+        if missing:
+            raise ConfigError(f"imports: {len(missing)} policy file(s) missing in {where}: "
+                              + ", ".join(missing))
+
     def eval_jobs(self) -> list[tuple[str, str, int, int]]:
         """Every (task, variant, seed, N) to evaluate, baselines included (with main seeds)."""
-        jobs = [(t, v, s, n) for (t, v, s) in self.train_jobs() for n in self.evaluate.n_agents]
+        jobs = [(t, v, s, n) for (t, v, s) in self.policy_jobs() for n in self.evaluate.n_agents]
         jobs += [
             (t, b, s, n) for t in self.tasks for b in self.baselines for s in self.seeds
             for n in self.evaluate.n_agents
@@ -842,6 +984,10 @@ def _variants_schema() -> dict[str, Any]:
     }
 
 
+OPTIONAL_SECTIONS = ("imports",)
+"""Sections a config may leave out (their dataclass defaults apply)."""
+
+
 def schema_from_dataclasses() -> dict[str, Any]:
     """The JSON Schema of a study config, from the dataclasses' fields and metadata.
 
@@ -863,6 +1009,7 @@ def schema_from_dataclasses() -> dict[str, Any]:
         "ablations": object_schema(AblationsSection),
         "bench": object_schema(BenchConfig),
         "report": object_schema(ReportConfig),
+        "imports": object_schema(ImportsSection),
     }
     return {
         "$schema": "https://json-schema.org/draft/2020-12/schema",
@@ -871,7 +1018,8 @@ def schema_from_dataclasses() -> dict[str, Any]:
                        "config.py. additionalProperties is false everywhere, so a misspelled "
                        "key fails validation naming it.",
         "type": "object", "additionalProperties": False,
-        "required": list(sections), "properties": sections,
+        "required": [s for s in sections if s not in OPTIONAL_SECTIONS],
+        "properties": sections,
     }
 
 

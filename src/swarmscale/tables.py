@@ -152,10 +152,12 @@ EVAL_SCHEMA = pa.schema(
         _field("episode", pa.int64(), "-", "Evaluation episode index e within the job, 0-based."),
         _field("episode_seed", pa.int64(), "-",
                "Seed of the episode's start state: evaluate.seed + e (the same for every "
-               "variant, seed and swarm size N at a given task and e)."),
+               "variant, seed and swarm size N at a given task and e); null with "
+               "evaluate.starts: authors (the start is the authors' test centre e)."),
         _field("start_x", pa.float64(), "m",
                "x of the swarm's start centre (the N-agent grid is laid around it); a function "
-               "of the task and episode_seed only, so one value per (task, episode) at every N."),
+               "of the task and episode_seed only (or the authors' centre e), so one value per "
+               "(task, episode) at every N."),
         _field("start_y", pa.float64(), "m",
                "y of the swarm's start centre; one value per (task, episode) at every N."),
         _field("terminal_distance", pa.float64(), "m",

@@ -97,3 +97,81 @@ def test_authors_test_graph_edge_count_n10_k5():
     e = authors_test_edge_index(torch.rand(3, 10, 2), 5)
     assert e.shape == (2, 3 * 101)  # 2 * N * k + 1 per environment
     assert (e // 10)[0].tolist() == (e // 10)[1].tolist()  # no edge crosses environments
+
+
+# --- the authors' tie order (model.test_ties: topk)
+
+
+def _authors_reference(pos, k):
+    """Their test graph of ONE swarm written out by hand: per agent i, torch.topk over its own
+    1-D row of distances ||p_j - p_i||, edges i -> j then j -> i in topk's order, then (0, 0)."""
+    src, dst = [], []
+    for i in range(pos.shape[0]):
+        d = torch.linalg.norm(pos - pos[i], dim=1)
+        for j in torch.topk(d, k, largest=False).indices.tolist():
+            src += [i, j]
+            dst += [j, i]
+    return torch.tensor([src + [0], dst + [0]])
+
+
+def _grid(n, centre=(1.09122467, -1.16718519)):
+    """The start grid the authors build (float32 centre + double offsets), shape (n, 2)."""
+    from swarmscale.sim.tasks import grid_offsets
+
+    return torch.tensor(centre, dtype=torch.float32) + grid_offsets(n, 0.15, "float64")
+
+
+def test_planted_grid_tie_picks_the_neighbour_topk_picks():
+    """N = 12 at the authors' first Go-to-Position start: agent 4 has two others at the same
+    float32 distance where its 5 nearest (itself included) end, agents 1 and 9; topk keeps 9,
+    the index order keeps 1."""
+    from swarmscale.policy.graph import authors_nearest, authors_test_edge_index
+
+    pos = _grid(12)
+    d = torch.linalg.vector_norm(pos - pos[4], dim=1)
+    assert d[1] == d[9] and torch.sort(d).values[4] == d[1]  # the tie sits on the k-th place
+    by_topk = set(torch.topk(d, 5, largest=False).indices.tolist())
+    by_index = set(torch.sort(d, stable=True).indices[:5].tolist())
+    assert 9 in by_topk and 1 in by_index and by_topk != by_index, (
+        "torch.topk broke this tie toward the lower index on this torch version")
+    assert set(authors_nearest(pos[None], 5)[0, 4].tolist()) == by_topk
+    topk = authors_test_edge_index(pos[None], 5, ties="topk")
+    index = authors_test_edge_index(pos[None], 5, ties="index")
+    from collections import Counter
+
+    count = lambda e: Counter(map(tuple, e.t().tolist()))  # noqa: E731
+    t, i = count(topk), count(index)
+    # agent 4's own pick moves one edge pair from agent 1 to agent 9; nothing else of 4 changes
+    assert t[(9, 4)] == i[(9, 4)] + 1 and t[(4, 9)] == i[(4, 9)] + 1
+    assert t[(1, 4)] == i[(1, 4)] - 1 and t[(4, 1)] == i[(4, 1)] - 1
+
+
+@pytest.mark.parametrize("n", [5, 6, 9, 10, 12, 16, 25, 30])
+def test_topk_mode_is_the_authors_graph_edge_for_edge(n):
+    """Batched over environments, equal to the one-swarm, one-agent-at-a-time reference, in
+    order, on the exact grid (ties) and on jittered swarms."""
+    from swarmscale.policy.graph import authors_test_edge_index
+
+    g = torch.Generator().manual_seed(n)
+    exact = _grid(n)
+    pos = torch.stack([exact, exact + 0.01 * torch.randn(n, 2, generator=g),
+                       torch.rand(n, 2, generator=g)])
+    k = min(5, n)
+    got = authors_test_edge_index(pos, 5, ties="topk")
+    per_env = 2 * n * k + 1
+    assert got.shape == (2, 3 * per_env)
+    for b in range(3):
+        want = _authors_reference(pos[b], k) + b * n
+        assert torch.equal(got[:, b * per_env:(b + 1) * per_env], want), b
+    # the same multiset of edges as the index rule wherever no tie is at stake (N = k)
+    if n == k:
+        index = authors_test_edge_index(pos, 5, ties="index")
+        as_sorted = lambda e: sorted(map(tuple, e.t().tolist()))  # noqa: E731
+        assert as_sorted(got) == as_sorted(index)
+
+
+def test_unknown_tie_rule_is_named():
+    from swarmscale.policy.graph import authors_test_edge_index
+
+    with pytest.raises(ValueError, match="ties: expected one of"):
+        authors_test_edge_index(torch.rand(1, 4, 2), 2, ties="random")

@@ -193,3 +193,76 @@ def test_training_and_evaluation_forms_of_a_task():
 def test_bad_protocol_keys_are_named(key, value):
     with pytest.raises(ValueError, match=key):
         TaskConfig(name="go_to_position", **{key: value})
+
+
+# --- the authors' start-grid arithmetic (env.grid_offsets: float64) and given centres
+
+
+def _authors_grid(centre, n, spacing=0.15):
+    """Their arithmetic, written out: a float32 centre plus offsets computed as Python floats
+    (double precision), one agent and coordinate at a time, as 0-d tensors."""
+    cx, cy = torch.tensor(centre, dtype=torch.float32)
+    cols = math.ceil(math.sqrt(n))
+    rows = math.ceil(n / cols)
+    out = []
+    for i in range(rows):
+        for j in range(cols):
+            if len(out) < n:
+                out.append([cx + (j - (cols - 1) / 2) * spacing,
+                            cy + (i - (rows - 1) / 2) * spacing])
+    return torch.tensor(out)
+
+
+@pytest.mark.parametrize("n", [5, 9, 10, 11, 12, 16, 20, 26, 30])
+def test_float64_grid_is_the_authors_arithmetic_bit_for_bit(n):
+    centre = (1.09122467, -1.16718519)  # the authors' first Go-to-Position test start
+    c = torch.tensor(centre, dtype=torch.float32)
+    ours = c + grid_offsets(n, 0.15, "float64")
+    assert ours.dtype == torch.float32
+    assert torch.equal(ours, _authors_grid(centre, n))
+    # the offsets themselves: at 4 columns (N = 10..16) float32(1.5) * float32(0.15) is one
+    # float32 step away from float32(1.5 * 0.15), in the outer columns only
+    diff = grid_offsets(n, 0.15, "float64") != grid_offsets(n, 0.15, "float32")
+    outer = (torch.arange(n) % 4 == 0) | (torch.arange(n) % 4 == 3)
+    if n in (10, 11, 12):  # 3 rows: the row offsets are +-0.15 and 0, exact either way
+        assert torch.equal(diff[:, 0], outer) and not diff[:, 1].any()
+
+
+def test_the_two_grid_arithmetics_part_on_some_of_the_authors_starts():
+    """Whether the offset's last bit survives the addition depends on the centre."""
+    from swarmscale.starts import authors_test_starts
+
+    gaps = []
+    for centres in authors_test_starts().values():
+        for centre in centres:
+            c = torch.tensor(centre, dtype=torch.float32)
+            ours = c + grid_offsets(12, 0.15, "float64")
+            assert torch.equal(ours, _authors_grid(centre, 12))
+            gaps.append((ours - (c + grid_offsets(12, 0.15, "float32"))).abs().max().item())
+    assert 0 < max(gaps) < 1.2e-7 and min(gaps) == 0
+
+
+def test_float32_grid_is_the_unchanged_suite_grid():
+    n = 12
+    col = (torch.arange(n) % 4).float() - 1.5
+    row = (torch.arange(n) // 4).float() - 1.0
+    assert torch.equal(grid_offsets(n, 0.15), torch.stack([col, row], -1) * 0.15)
+    with pytest.raises(ValueError, match="precision must be float32 or float64"):
+        grid_offsets(4, 0.15, "float16")
+
+
+def test_env_lays_the_grid_around_given_centres_in_the_tasks_precision():
+    import dataclasses
+
+    task = dataclasses.replace(GTP, grid_offsets="float64")
+    centres = torch.tensor([[1.09122467, -1.16718519], [0.273297071, -0.557283998]])
+    env = SwarmEnv(task, n_agents=12, num_envs=2)
+    obs = env.reset(centres=centres)
+    for b in range(2):
+        assert torch.equal(obs[b, :, :2], _authors_grid(centres[b].tolist(), 12))
+    with pytest.raises(ValueError, match="give episode_seeds or centres"):
+        env.reset([1, 2], centres=centres)
+    with pytest.raises(ValueError, match=r"centres: expected shape \(2, 2\)"):
+        env.reset(centres=torch.zeros(2, 3))
+    seeded = env.reset([5, 6])  # seeds again: the given centres are forgotten
+    assert torch.equal(seeded, SwarmEnv(task, n_agents=12, num_envs=2).reset([5, 6]))

@@ -19,7 +19,10 @@ around it. So every policy of a task meets the same start states at a given
 difference between sizes is the swarm size's, not a different draw of start
 states (the comparison over N is paired). The centre is stored in every row
 (``start_x``, ``start_y``). Start states do not depend on the task name
-either, only on the task's spawn distribution.
+either, only on the task's spawn distribution. With ``evaluate.starts:
+authors`` episode ``e`` starts instead from the authors' test centre ``e`` of
+the task (:func:`episode_starts`; :mod:`swarmscale.starts`), again the same at
+every N, and ``episode_seed`` is null.
 
 :func:`evaluate_group` is the one entry point: it evaluates several seeds
 and sizes of one variant in one process (one (seed, N) is the special case
@@ -78,10 +81,34 @@ def episode_seeds(base: int, episodes: int) -> list[int]:
     return [int(base) + e for e in range(int(episodes))]
 
 
+def episode_starts(task: TaskConfig, ev: EvalConfig) -> tuple[list[int] | None, Tensor | None]:
+    """The start of every episode of a job: ``(seeds, None)`` or ``(None, centres)``.
+
+    ``evaluate.starts: suite``: the seeds of :func:`episode_seeds` (the centres
+    follow from them); ``authors``: the first ``evaluate.episodes`` of the
+    authors' test centres of the task, as float32.
+
+    Shapes:
+        centres: (episodes, 2) float32
+
+    Raises:
+        ConfigError: If the authors' table has no or too few centres for the task.
+    """
+    if ev.starts == "suite":
+        return episode_seeds(ev.seed, ev.episodes), None
+    from swarmscale.starts import authors_test_starts
+
+    table = authors_test_starts().get(task.name, [])
+    if len(table) < ev.episodes:
+        raise ConfigError(f"evaluate.starts: authors has {len(table)} start(s) for {task.name}, "
+                          f"evaluate.episodes is {ev.episodes}")
+    return None, torch.tensor(table[:ev.episodes], dtype=torch.float32)
+
+
 @torch.no_grad()
 def rollout(
-    policy: Policy, task: TaskConfig, n_agents: int, seeds: list[int], k: int,
-    env: SwarmEnv | None = None,
+    policy: Policy, task: TaskConfig, n_agents: int, seeds: list[int] | None, k: int,
+    env: SwarmEnv | None = None, centres: Tensor | None = None,
 ) -> tuple[Tensor, Tensor]:
     """Run one batch of greedy episodes to ``task.max_steps``.
 
@@ -89,17 +116,18 @@ def rollout(
         policy: Anything with ``act(obs, k)``.
         task: The task.
         n_agents: Swarm size N.
-        seeds: One start-state seed per episode (the batch size B).
+        seeds: One start-state seed per episode (the batch size B), or None with ``centres``.
         k: Neighbours per agent, passed to the policy.
         env: An existing environment of this task, size and batch to reuse.
+        centres: One start centre per episode instead of seeds.
 
     Shapes:
-        output: positions (T + 1, B, N, 2) float32 with the start state at index 0,
-        rewards (T, B, N) float32
+        centres: (B, 2) -> positions (T + 1, B, N, 2) float32 with the start state at
+        index 0, rewards (T, B, N) float32
     """
     if env is None:
-        env = SwarmEnv(task, n_agents, num_envs=len(seeds))
-    obs = env.reset(seeds)
+        env = SwarmEnv(task, n_agents, num_envs=len(seeds if centres is None else centres))
+    obs = env.reset(seeds, centres)
     positions = [env.positions().clone()]
     rewards = []
     for _ in range(task.max_steps):
@@ -112,7 +140,8 @@ def rollout(
 
 @torch.no_grad()
 def rollout_blocks(
-    policies: Sequence[tuple[Policy, int]], task: TaskConfig, n_agents: int, seeds: list[int],
+    policies: Sequence[tuple[Policy, int]], task: TaskConfig, n_agents: int,
+    seeds: list[int] | None, centres: Tensor | None = None,
 ) -> tuple[Tensor, Tensor]:
     """Episodes of several policies in ONE VMAS batch: block ``j`` is policy ``j``.
 
@@ -128,14 +157,19 @@ def rollout_blocks(
         policies: ``(policy, k)`` per block.
         task: The task.
         n_agents: Swarm size N.
-        seeds: The E start-state seeds every policy plays.
+        seeds: The E start-state seeds every policy plays (None with ``centres``).
+        centres: Or the E start centres every policy plays.
 
     Shapes:
-        output: positions (T + 1, P * E, N, 2), rewards (T, P * E, N); block j = rows j*E..
+        centres: (E, 2) -> positions (T + 1, P * E, N, 2), rewards (T, P * E, N); block j =
+        rows j*E..
     """
-    e = len(seeds)
+    e = len(seeds) if centres is None else len(centres)
     env = ForceSwarmEnv(task, n_agents, num_envs=e * len(policies))
-    obs = env.reset(list(seeds) * len(policies))
+    if centres is None:
+        obs = env.reset(list(seeds) * len(policies))
+    else:
+        obs = env.reset(centres=centres.repeat(len(policies), 1))
     positions = [env.positions().clone()]
     rewards = []
     for _ in range(task.max_steps):
@@ -189,20 +223,28 @@ def resolve_policy(
         "policy": str(path), "policy_sha256": sha256_file(path),
         "policy_config_hash": meta.get("config_hash"),
         "best_episode": meta.get("best_episode"), "val_return": meta.get("val_return"),
+        "policy_imported": (meta.get("extra") or {}).get("imported"),  # source of an import
     }
     return execution_policy(model), run, extra
 
 
 def episodes_frame(
-    run: RunConfig, task: TaskConfig, n_agents: int, seeds: list[int], metrics: dict[str, Tensor]
+    run: RunConfig, task: TaskConfig, n_agents: int, seeds: list[int] | None,
+    metrics: dict[str, Tensor], centres: Tensor | None = None,
 ) -> pd.DataFrame:
-    """One EVAL_SCHEMA row per episode of ``task`` (the task played, which sets the centres)."""
-    b = len(seeds)
+    """One EVAL_SCHEMA row per episode of ``task`` (the task played, which sets the centres).
+
+    The start centres come from the seeds, or are given (``centres``, with ``seeds`` None:
+    ``episode_seed`` is then null).
+    """
+    b = len(seeds) if centres is None else len(centres)
     cols: dict[str, Any] = {k: [v] * b for k, v in run.identity().items()}
     cols["n_agents"] = [int(n_agents)] * b
     cols["episode"] = list(range(b))
-    cols["episode_seed"] = list(seeds)
-    centres = torch.stack([start_centre(task, s) for s in seeds]).numpy().astype(np.float64)
+    cols["episode_seed"] = list(seeds) if centres is None else pd.array([None] * b, "Int64")
+    if centres is None:
+        centres = torch.stack([start_centre(task, s) for s in seeds])
+    centres = centres.numpy().astype(np.float64)
     cols["start_x"], cols["start_y"] = centres[:, 0], centres[:, 1]
     for name, values in metrics.items():
         cols[name] = values.numpy()
@@ -242,7 +284,7 @@ def _check_sizes(sizes: list[int]) -> None:
 
 
 def _write_outputs(
-    run: RunConfig, task: TaskConfig, ev: EvalConfig, n_agents: int, seeds: list[int],
+    run: RunConfig, task: TaskConfig, ev: EvalConfig, n_agents: int, seeds: list[int] | None,
     positions: Tensor, episodes: pd.DataFrame, extra: dict[str, Any], outs: list[Path],
 ) -> None:
     """Stage the three outputs of one size under temporary names, then rename all three."""
@@ -308,15 +350,15 @@ def evaluate_group(
         raise ValueError(f"policy_paths: no entry for seed(s) {missing}")
     ev: EvalConfig = study.evaluate
     sizes = sorted({n for _, n in keys})
-    seeds = {n: episode_seeds(ev.seed, ev.episodes) for n in sizes}
+    task_cfg = study.task_config(task, variant).for_evaluation()
+    seeds, centres = episode_starts(task_cfg, ev)  # the same at every N
     resolved = {
         s: resolve_policy(study, task, variant, s, policy_paths[s])
         for s in sorted({s for s, _ in keys})
     }
-    # the variant's task as the study defines it (its task overrides, e.g. another obstacle
-    # radius, included) in its evaluation form (eval_max_steps); a checkpoint trained under
-    # another task config is flagged by resolve_policy's config_hash warning
-    task_cfg = study.task_config(task, variant).for_evaluation()
+    # task_cfg: the variant's task as the study defines it (its task overrides, e.g. another
+    # obstacle radius, included) in its evaluation form (eval_max_steps); a checkpoint trained
+    # under another task config is flagged by resolve_policy's config_hash warning
     if threads is not None:
         torch.set_num_threads(int(threads))
     results = {}
@@ -332,13 +374,13 @@ def evaluate_group(
              else resolved[s][0], resolved[s][1].model.k)
             for s in block
         ]
-        positions, rewards = rollout_blocks(policies, task_cfg, n, seeds[n])
+        positions, rewards = rollout_blocks(policies, task_cfg, n, seeds, centres)
         for j, s in enumerate(block):
             _, run, extra = resolved[s]
             pos, rew = positions[:, j * e:(j + 1) * e], rewards[:, j * e:(j + 1) * e]
             metrics = episode_metrics(pos, rew, task_cfg, ev)
-            episodes = episodes_frame(run, task_cfg, n, seeds[n], metrics)
-            _write_outputs(run, task_cfg, ev, n, seeds[n], pos.contiguous(), episodes, extra,
+            episodes = episodes_frame(run, task_cfg, n, seeds, metrics, centres)
+            _write_outputs(run, task_cfg, ev, n, seeds, pos.contiguous(), episodes, extra,
                            outs[(s, n)])
             results[(s, n)] = episodes
     return results

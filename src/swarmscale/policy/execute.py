@@ -181,7 +181,9 @@ class AuthorsGraphPolicy:
     self, every edge in both directions, plus ``(0, 0)``), whose edges repeat
     and whose in-degrees vary; the batched PyG forward on it is that
     protocol's execution. It is not Algorithm 2: an agent's neighbours
-    include those that chose it, which it cannot sense alone.
+    include those that chose it, which it cannot sense alone. Ties between
+    equal distances follow ``model.test_ties`` (``topk``: the authors' own
+    ``torch.topk`` selection and edge order).
 
     Args:
         model: The trained network (used in eval mode; its mode is restored).
@@ -204,7 +206,7 @@ class AuthorsGraphPolicy:
         model.eval()
         try:
             b, n, d = obs.shape
-            edge_index = authors_test_edge_index(obs[..., :2], k)
+            edge_index = authors_test_edge_index(obs[..., :2], k, ties=model.cfg.test_ties)
             return model(obs.reshape(b * n, d), edge_index).view(b, n, -1).argmax(dim=-1)
         finally:
             model.train(was_training)

@@ -22,6 +22,18 @@ The authors' public code built two other graphs, mirrored here for the
   agents *including itself*, every such edge added in both directions (so
   edges repeat and each node has a double self-loop), plus the extra
   ``(0, 0)`` edge. Duplicate edges count twice in PyG's layers.
+
+Ties in the authors' test graph (``model.test_ties``): ``index`` breaks them
+as above (a stable sort of ``torch.cdist`` distances); ``topk`` is the authors'
+own selection, step for step: each agent's distances ``||p_j - p_i||`` by
+:func:`torch.linalg.vector_norm` of ``p_j - p_i`` (their float32 values), its
+``k`` nearest by ``torch.topk(largest=False)`` in the order ``topk`` returns
+them, and the edges in their order (per agent ``i``, per neighbour ``j``:
+``i -> j`` then ``j -> i``; the ``(0, 0)`` edge last). Which of two equal
+distances ``topk`` returns first is an implementation detail of torch; this
+mode calls ``topk`` itself, so it equals it by construction, and
+``tests/policy/test_graph.py`` shows on a planted tie of the start grid that it
+differs from the index order and equals a one-agent-at-a-time ``topk``.
 """
 
 from __future__ import annotations
@@ -139,27 +151,64 @@ def padded_to_edge_index(nbr: Tensor) -> Tensor:
     return edges[:, nbr.reshape(-1) != PAD]
 
 
-def authors_test_edge_index(pos: Tensor, k: int) -> Tensor:
+TIES = ("index", "topk")
+"""Tie rules of the authors' test graph (``model.test_ties``)."""
+
+
+def authors_nearest(pos: Tensor, k: int) -> Tensor:
+    """Each agent's ``min(k, N)`` nearest agents, itself included, as the authors pick them.
+
+    ``torch.topk(d_i, k, largest=False)`` over ``d_i[j] = ||p_j - p_i||``
+    (:func:`torch.linalg.vector_norm` of the difference, float32), in the order
+    ``topk`` returns them. Batched over environments and agents; equal, index
+    for index, to calling ``topk`` on one agent's 1-D distance row at a time
+    (tested), which is how the authors' code calls it.
+
+    Shapes:
+        pos: (B, N, 2) -> (B, N, min(k, N)) int64
+    """
+    dist = torch.linalg.vector_norm(pos.unsqueeze(-3) - pos.unsqueeze(-2), dim=-1)  # [b, i, j]
+    return torch.topk(dist, min(int(k), pos.shape[1]), dim=-1, largest=False).indices
+
+
+def authors_test_edge_index(pos: Tensor, k: int, ties: str = "index") -> Tensor:
     """The authors' test graph of a batch of swarms as one disjoint PyG graph.
 
     For each agent ``i`` the set ``S_i`` of its ``min(k, N)`` nearest agents
-    by distance, itself included (ties to the lower index); for every ``j`` in
-    ``S_i`` both edges ``j -> i`` and ``i -> j``; then one extra ``0 -> 0``
-    edge per environment. Node ``b * N + i`` is agent ``i`` of environment
-    ``b``.
+    by distance, itself included; for every ``j`` in ``S_i`` both edges
+    ``j -> i`` and ``i -> j``; then one extra ``0 -> 0`` edge per environment.
+    Node ``b * N + i`` is agent ``i`` of environment ``b``.
+
+    ``ties="index"``: ``S_i`` from a stable sort of ``torch.cdist`` distances
+    (ties to the lower index); per environment all ``j -> i`` edges, then all
+    ``i -> j``, then ``0 -> 0``. ``ties="topk"``: the authors' selection
+    (:func:`authors_nearest`) and their edge order, per agent ``i`` and
+    neighbour ``j`` in ``topk``'s order ``i -> j`` then ``j -> i``, then
+    ``0 -> 0`` (the order fixes the order of PyG's per-node sums, hence their
+    float rounding).
 
     Shapes:
         pos: (B, N, 2) -> edge_index (2, B * (2 * N * min(k, N) + 1)) int64
 
     Raises:
-        ValueError: If k < 1 or N < 2.
+        ValueError: If k < 1, N < 2 or ``ties`` is unknown.
     """
     if k < 1:
         raise ValueError(f"k: must be >= 1, got {k}")
     b, n, _ = pos.shape
     if n < 2:
         raise ValueError(f"pos: a graph needs at least 2 agents, got {n}")
+    if ties not in TIES:
+        raise ValueError(f"ties: expected one of {TIES}, got {ties!r}")
     kk = min(int(k), n)
+    if ties == "topk":
+        offset = (torch.arange(b, device=pos.device) * n).view(b, 1, 1)
+        j = authors_nearest(pos, kk) + offset  # (B, N, kk)
+        i = torch.arange(n, device=pos.device).view(1, n, 1).expand(b, n, kk) + offset
+        zero = offset.view(b, 1)
+        src = torch.cat([torch.stack([i, j], dim=-1).reshape(b, -1), zero], dim=1)
+        dst = torch.cat([torch.stack([j, i], dim=-1).reshape(b, -1), zero], dim=1)
+        return torch.stack([src.reshape(-1), dst.reshape(-1)])
     dist = torch.cdist(pos, pos)  # (B, N, N); the agent itself at distance 0
     nearest = torch.sort(dist, dim=-1, stable=True).indices[..., :kk]  # (B, N, kk), i included
     offset = (torch.arange(b, device=pos.device) * n).view(b, 1, 1)

@@ -97,6 +97,13 @@ properties:
         type: number
         minimum: 0
         description: Extra distance (metres) within which two bodies count as in contact.
+      grid_offsets:
+        enum:
+        - float32
+        - float64
+        description: 'Precision of the start-grid offsets (column or row - (count - 1) / 2) * spacing
+          before they are added to the float32 centre: float32 (computed in float32) or float64 (computed
+          in double precision, then added: the authors'' code); they differ by up to 6e-8 m.'
     required:
     - max_steps
     - agent_radius
@@ -354,6 +361,13 @@ properties:
         - authors
         description: 'Graph of evaluation: knn (the paper, decentralised execution of Algorithm 2) or
           authors (k nearest including self, every edge in both directions, plus (0, 0); duplicates count).'
+      test_ties:
+        enum:
+        - index
+        - topk
+        description: 'How the authors'' test graph picks among agents at equal distance: index (a stable
+          sort, the lower index first) or topk (torch.topk(largest=False) over ||p_j - p_i|| as the authors''
+          code computes them, neighbours and edges in their order); test_graph: authors.'
       n_obs:
         enum:
         - 6
@@ -562,6 +576,13 @@ properties:
         exclusiveMinimum: 0
         description: 'Centre distance to the obstacle (metres) within which an agent-step counts as a
           hit in obstacle_hits: the authors'' count (surface distance <= 0.2 with their 0.05 m obstacle).'
+      starts:
+        enum:
+        - suite
+        - authors
+        description: 'Start centres of the evaluation episodes: suite (episode e from the seed seed +
+          e) or authors (the authors'' 8 test centres per task, their environment seed 6967, replayed
+          from swarmscale/data/authors_test_starts.csv; episodes <= 8). Both are the same at every N.'
     required:
     - n_agents
     - episodes
@@ -604,6 +625,8 @@ properties:
           $ref: '#/properties/model/properties/train_graph'
         test_graph:
           $ref: '#/properties/model/properties/test_graph'
+        test_ties:
+          $ref: '#/properties/model/properties/test_ties'
         n_obs:
           $ref: '#/properties/model/properties/n_obs'
         n_actions:
@@ -668,6 +691,8 @@ properties:
           $ref: '#/properties/env/properties/u_range'
         contact_margin:
           $ref: '#/properties/env/properties/contact_margin'
+        grid_offsets:
+          $ref: '#/properties/env/properties/grid_offsets'
         goal:
           $ref: '#/properties/tasks/properties/obstacle_avoidance/properties/goal'
         spawn_center:
@@ -931,3 +956,40 @@ properties:
     - kde_sizes
     - trajectory_sizes
     - claims
+  imports:
+    type: object
+    additionalProperties: false
+    description: Main variants whose policies are read from files, not trained (the ``imports:`` section).
+    properties:
+      variants:
+        type: array
+        items:
+          type: string
+          pattern: ^[A-Za-z0-9_]+$
+        uniqueItems: true
+        description: Main variants (of study.variants) whose policy of each task and seed is imported
+          from a file in dir (rule import_policy) instead of trained; they have no training curve.
+      dir:
+        anyOf:
+        - type: string
+          minLength: 1
+        - type: 'null'
+        description: 'Directory of the files (absolute, or relative to the working directory); the DAG
+          needs it when variants is not empty: --config imports="{dir: DIR}" names it on the command line.'
+      format:
+        const: authors
+        description: 'Layout of the files: authors (the state dict of the authors'' public code, conv1
+          = GATConv, lin1, lin2; swarmscale.policy.authors maps it onto the study''s model).'
+      files:
+        anyOf:
+        - type: object
+          additionalProperties:
+            type: string
+        - type: 'null'
+        description: File name per task, {seed} standing for the training seed; null = the authors' names
+          (experiment_GoTo-seed_{seed}.pth, experiment_ObstacleAvoidance-seed_{seed}.pth).
+    required:
+    - variants
+    - dir
+    - format
+    - files

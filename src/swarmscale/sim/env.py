@@ -48,15 +48,35 @@ class SwarmEnv:
             n_agents=n_agents,
         )
 
-    def reset(self, episode_seeds: Sequence[int]) -> Tensor:
-        """Start one episode per environment from its seed.
+    def reset(self, episode_seeds: Sequence[int] | None = None,
+              centres: Tensor | None = None) -> Tensor:
+        """Start one episode per environment from its seed, or around a given start centre.
+
+        Args:
+            episode_seeds: One start-state seed per environment (the centre is drawn from it).
+            centres: Or one swarm centre per environment (the grid is laid around it).
 
         Shapes:
-            output: obs (B, N, 6)
+            centres: (B, 2) float32 -> obs (B, N, n_obs)
+
+        Raises:
+            ValueError: Unless exactly one of the two is given, one per environment.
         """
-        if len(episode_seeds) != self.num_envs:
-            raise ValueError(f"episode_seeds: need {self.num_envs} seeds, got {len(episode_seeds)}")
-        self.scenario.episode_seeds = [int(s) for s in episode_seeds]
+        if (episode_seeds is None) == (centres is None):
+            raise ValueError("reset: give episode_seeds or centres (one of the two)")
+        starts = episode_seeds if centres is None else centres
+        if len(starts) != self.num_envs:
+            what = "episode_seeds" if centres is None else "centres"
+            raise ValueError(f"{what}: need {self.num_envs}, got {len(starts)}")
+        if centres is None:
+            self.scenario.episode_seeds = [int(s) for s in episode_seeds]
+            self.scenario.episode_centres = None
+        else:
+            if tuple(centres.shape) != (self.num_envs, 2):
+                raise ValueError(f"centres: expected shape ({self.num_envs}, 2), got "
+                                 f"{tuple(centres.shape)}")
+            self.scenario.episode_seeds = None
+            self.scenario.episode_centres = centres.to(torch.float32)
         obs = self.env.reset()
         return torch.stack(obs, dim=1)
 

@@ -12,7 +12,9 @@ actions over ``nvec = [3, 3]``: flat action ``a`` is the force
 
 Start states are drawn from a per-environment :class:`torch.Generator` seeded
 by :attr:`SwarmScenario.episode_seeds`, never from the global RNG, so episode
-``e`` starts from the same state for every policy that is given the same seed.
+``e`` starts from the same state for every policy that is given the same seed;
+or the start centres are given (:attr:`SwarmScenario.episode_centres`: the
+authors' test starts, ``evaluate.starts: authors``).
 """
 
 from __future__ import annotations
@@ -33,21 +35,33 @@ ACTION_FORCES = torch.tensor([[_F[a // 3], _F[a % 3]] for a in range(9)], dtype=
 """Force direction of each of the 9 discrete actions, shape (9, 2) (times ``u_range``)."""
 
 
-def grid_offsets(n_agents: int, spacing: float) -> Tensor:
-    """Offsets of a square start grid centred on the origin.
+def grid_offsets(n_agents: int, spacing: float, precision: str = "float32") -> Tensor:
+    """Offsets of a square start grid centred on the origin, as float32.
 
     ``ceil(sqrt(N))`` columns, filled row by row, centred on the grid's own
-    bounding box.
+    bounding box: agent ``i`` sits at ``((i % cols - (cols - 1) / 2) * spacing,
+    (i // cols - (rows - 1) / 2) * spacing)``. ``precision`` is where that
+    product is computed (``env.grid_offsets``): ``float32``, or ``float64``
+    and then rounded to float32, which is what the authors' code does (it adds
+    a Python float to a float32 centre, and torch rounds the float to float32
+    before the float32 addition; ``tests/sim/test_tasks.py`` checks both
+    steps). The two differ by up to 6e-8 m, first at 4 columns (N = 10..16).
 
     Shapes:
-        output: (n_agents, 2)
+        output: (n_agents, 2) float32
+
+    Raises:
+        ValueError: For an unknown precision.
     """
+    if precision not in ("float32", "float64"):
+        raise ValueError(f"grid_offsets: precision must be float32 or float64, got {precision!r}")
     cols = math.ceil(math.sqrt(n_agents))
     rows = math.ceil(n_agents / cols)
     idx = torch.arange(n_agents)
-    col = (idx % cols).float() - (cols - 1) / 2
-    row = (idx // cols).float() - (rows - 1) / 2
-    return torch.stack([col, row], dim=-1) * spacing
+    dtype = torch.float32 if precision == "float32" else torch.float64
+    col = (idx % cols).to(dtype) - (cols - 1) / 2
+    row = (idx // cols).to(dtype) - (rows - 1) / 2
+    return (torch.stack([col, row], dim=-1) * spacing).float()
 
 
 def start_centre(task: TaskConfig, seed: int) -> Tensor:
@@ -155,6 +169,7 @@ class SwarmScenario(BaseScenario):
         self.task = task
         self.n_agents = n_agents
         self.episode_seeds: list[int] | None = None
+        self.episode_centres: Tensor | None = None  # explicit (B, 2) centres win over seeds
         self._fallback = torch.Generator().manual_seed(0)
         world = World(batch_dim, device, dt=task.dt, drag=task.drag)
         for i in range(n_agents):
@@ -178,17 +193,19 @@ class SwarmScenario(BaseScenario):
             )
             world.add_landmark(self.obstacle)
         self.goal_pos = torch.tensor(task.goal, dtype=torch.float32, device=device)
-        self.offsets = grid_offsets(n_agents, task.spacing).to(device)
+        self.offsets = grid_offsets(n_agents, task.spacing, task.grid_offsets).to(device)
         self.spawn_center = torch.tensor(task.spawn_center, dtype=torch.float32, device=device)
         self._reward_cache: Tensor | None = None
         return world
 
     def spawn_centres(self, env_indices: Sequence[int]) -> Tensor:
-        """Start centre of each environment, from its episode seed (:func:`start_centre`).
+        """Start centre of each environment: given (:attr:`episode_centres`) or from its seed.
 
         Shapes:
             output: (len(env_indices), 2)
         """
+        if self.episode_centres is not None:
+            return self.episode_centres[list(env_indices)].to(self.world.device)
         out = []
         for i in env_indices:
             if self.episode_seeds is not None:
