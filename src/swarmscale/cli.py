@@ -3,6 +3,8 @@
 The Snakemake DAG is the normal way to run the study; these commands run one
 piece of it by hand (``swarmscale train --task go_to_position --seed 0``) with
 the same validation, so a bad value fails here exactly as it fails in the DAG.
+``import-policy`` and ``export-policy`` convert between a ``policy.pt`` and the
+authors' published state dicts (:mod:`swarmscale.policy.authors`).
 """
 
 from __future__ import annotations
@@ -40,6 +42,7 @@ def _study(args: argparse.Namespace):
 
 def _cmd_validate(args: argparse.Namespace) -> int:
     study = _study(args)
+    study.check_imports()
     print(
         f"config OK: {len(study.tasks)} tasks, {len(study.train_jobs())} training jobs, "
         f"{len(study.eval_jobs())} evaluation jobs"
@@ -66,6 +69,24 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
         study, args.task, args.variant, {(args.seed, args.n): job_paths(args.out)},
         {args.seed: args.policy}, threads=args.threads,
     )
+    return 0
+
+
+def _cmd_import_policy(args: argparse.Namespace) -> int:
+    from swarmscale.policy.authors import import_policy
+
+    study = _study(args)
+    run = study.run(args.task, args.variant, args.seed)
+    out = import_policy(args.file, run, args.out)
+    print(f"imported {args.file} -> {out} ({run.task.name}, {run.variant}, seed {run.seed})")
+    return 0
+
+
+def _cmd_export_policy(args: argparse.Namespace) -> int:
+    from swarmscale.policy.authors import export_policy
+
+    out = export_policy(args.policy, args.out)
+    print(f"exported {args.policy} -> {out} (the authors' layout)")
     return 0
 
 
@@ -186,6 +207,27 @@ def build_parser() -> argparse.ArgumentParser:
             p.add_argument("--n", type=int, required=True, help="swarm size N")
             p.add_argument("--policy", default=None, help="policy.pt (not for baselines)")
 
+    p = sub.add_parser(
+        "import-policy", help="write a published policy file as a policy.pt of the study",
+        description="Map a state dict in the authors' layout (conv1 = GATConv, lin1, lin2) "
+                    "onto the study's network and write policy.pt with its provenance. Every "
+                    "key, shape and dtype is checked before anything is written.")
+    _add_config(p)
+    p.add_argument("file", help="the published file, e.g. experiment_GoTo-seed_0.pth")
+    p.add_argument("--format", choices=["authors"], required=True, help="layout of FILE")
+    p.add_argument("--task", required=True)
+    p.add_argument("--variant", default="dgql")
+    p.add_argument("--seed", type=int, required=True, help="the training seed of FILE")
+    p.add_argument("--out", required=True, help="the policy.pt to write")
+
+    p = sub.add_parser(
+        "export-policy", help="write a policy.pt as a state dict in the authors' layout",
+        description="The inverse of import-policy: one of our policies of the authors' "
+                    "architecture as the state dict their code saves and loads.")
+    p.add_argument("policy", help="a policy.pt of the authors' architecture")
+    p.add_argument("--format", choices=["authors"], required=True, help="layout to write")
+    p.add_argument("--out", required=True, help="the .pth file to write")
+
     p = sub.add_parser("view", help="stream greedy episodes live to the Foxglove app")
     _add_config(p)
     p.add_argument("--task", required=True)
@@ -213,6 +255,7 @@ def main(argv: list[str] | None = None) -> int:
     )
     try:
         return {"validate": _cmd_validate, "train": _cmd_train, "evaluate": _cmd_evaluate,
+                "import-policy": _cmd_import_policy, "export-policy": _cmd_export_policy,
                 "view": _cmd_view, "bench": _cmd_bench}[args.command](args)
     except ConfigError as err:
         print(f"swarmscale: error: {err}", file=sys.stderr)

@@ -15,8 +15,13 @@ key                 value
 ``best_episode``    the training episode after which these weights were validated
 ``val_return``      their mean validation return (collective, per episode)
 ``versions``        package versions (:func:`swarmscale.tables.package_versions`)
-``extra``           free-form JSON-like dict (may be empty)
+``extra``           free-form JSON-like dict (may be empty); ``extra.imported``
+                    of an imported policy: its source (format, file, name, sha256)
 ==================  ===========================================================
+
+An imported policy (:mod:`swarmscale.policy.authors`, ``swarmscale
+import-policy``) was not trained or validated here: ``best_episode`` is -1
+and ``val_return`` NaN.
 
 The file is written to a temporary sibling and renamed, so a killed job
 never leaves a ``policy.pt`` that looks complete.

@@ -1,0 +1,76 @@
+"""evaluate.starts: authors replays the authors' test centres, the same at every N."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pandas as pd
+import pytest
+import torch
+from _authors import authors_state_dict
+
+from swarmscale.config import ConfigError, load_config, validate_config
+from swarmscale.evaluation.evaluate import evaluate_group, job_paths
+from swarmscale.policy.authors import import_policy
+from swarmscale.sim.tasks import grid_offsets
+from swarmscale.starts import authors_test_starts
+from swarmscale.tables import read_metadata
+
+STEPS = 3
+
+
+@pytest.fixture(scope="module")
+def study():
+    """The published-policies profile, three-step episodes, all 8 starts."""
+    cfg = load_config(["config/config.yaml", "config/published_policies.yaml"])
+    cfg["env"]["max_steps"] = STEPS
+    cfg["tasks"]["go_to_position"]["eval_max_steps"] = STEPS
+    cfg["evaluate"].update(episodes=8, record_episodes=8)
+    return validate_config(cfg)
+
+
+def _evaluate(study, root, task, variant, policy, sizes):
+    outputs = {(0, n): job_paths(root / f"n={n}") for n in sizes}
+    evaluate_group(study, task, variant, outputs, {0: policy})
+    return outputs
+
+
+@pytest.mark.parametrize("task", ["go_to_position", "obstacle_avoidance"])
+def test_replayed_starts_match_the_table_at_every_size(study, tmp_path, task):
+    policy = tmp_path / "policy.pt"
+    torch.save(authors_state_dict(0), tmp_path / "src.pth")
+    import_policy(tmp_path / "src.pth", study.run(task, "dgql", 0), policy)
+    sizes = (5, 12)
+    outputs = _evaluate(study, tmp_path, task, "dgql", policy, sizes)
+    want = np.array(authors_test_starts()[task], dtype=np.float32)  # the authors' float32
+    for n in sizes:
+        ep_path, pos_path, _ = outputs[(0, n)]
+        ep = pd.read_parquet(ep_path)
+        assert ep.episode.tolist() == list(range(8))
+        assert ep.episode_seed.isna().all()  # no seed drew these starts
+        assert np.array_equal(ep[["start_x", "start_y"]].to_numpy(), want.astype(np.float64))
+        # step 0 of every episode: the authors' grid around the authors' centre, bit for bit
+        pos = pd.read_parquet(pos_path)
+        first = pos[pos.step == 0].sort_values(["episode", "agent"])
+        xy = first[["x", "y"]].to_numpy().reshape(8, n, 2)
+        grid = torch.tensor(want).view(8, 1, 2) + grid_offsets(n, 0.15, "float64")
+        assert np.array_equal(xy, grid.numpy())
+        meta = read_metadata(ep_path)
+        assert json.loads(meta["swarmscale.evaluate"])["starts"] == "authors"
+        assert json.loads(meta["swarmscale.policy_imported"])["name"] == "src.pth"
+
+
+def test_baselines_replay_the_same_starts(study, tmp_path):
+    outputs = _evaluate(study, tmp_path, "obstacle_avoidance", "greedy", None, (7,))
+    ep = pd.read_parquet(outputs[(0, 7)][0])
+    want = np.array(authors_test_starts()["obstacle_avoidance"], dtype=np.float32)
+    assert np.array_equal(ep[["start_x", "start_y"]].to_numpy(), want.astype(np.float64))
+
+
+def test_more_episodes_than_the_authors_played_is_named():
+    cfg = load_config(["config/config.yaml", "config/published_policies.yaml"])
+    cfg["evaluate"]["episodes"] = 9
+    with pytest.raises(ConfigError, match="evaluate.episodes: starts: authors replays the "
+                                          "authors' 8 test starts per task, got episodes: 9"):
+        validate_config(cfg)
