@@ -37,7 +37,8 @@ def test_the_scan_finds_the_imports():
     assert any("swarmscale.config" in ln for ln in lines), lines
 
 
-@pytest.mark.parametrize("extra", [[], ["config/smoke.yaml"], ["config/authors_protocol.yaml"]])
+@pytest.mark.parametrize("extra", [[], ["config/smoke.yaml"], ["config/authors_protocol.yaml"],
+                                   ["config/published_policies.yaml"]])
 def test_dag_parse_imports_no_torch(extra):
     configs = ["config/config.yaml", *extra]
     code = "\n".join([

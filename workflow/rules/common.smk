@@ -15,6 +15,7 @@ from swarmscale.toolchain import check_compiler
 validate(config, str(schema_path()))
 try:
     STUDY: StudyConfig = validate_config(config)
+    STUDY.check_imports()  # a missing policy file of an imported variant is named here
 except ConfigError as err:
     raise ValueError(f"config: {err}") from None
 if STUDY.train.compile:
@@ -52,7 +53,7 @@ def eval_dir(task, variant, seed, n):
 
 
 def train_targets(name="curve.parquet"):
-    """The file `name` of every training job, in a fixed order."""
+    """The file `name` of every training job, in a fixed order (imported policies: none)."""
     return [f"{train_dir(t, v, s)}/{name}" for t, v, s in STUDY.train_jobs()]
 
 
@@ -62,18 +63,27 @@ def train_group_outputs(name, seeds):
 
 
 def stacked_variants(names):
-    """The variants among `names` whose seeds train together in one job (fixed N)."""
-    return [v for v in names if STUDY.resolve(v)[1].n_agents_range is None]
+    """The trained variants among `names` whose seeds train together in one job (fixed N)."""
+    return [v for v in names
+            if not STUDY.is_imported(v) and STUDY.resolve(v)[1].n_agents_range is None]
 
 
 def per_seed_variants():
     """Trained variants with scale-aware training (N drawn per seed): one job per seed."""
     names = [*STUDY.variants, *STUDY.ablation_variants]
-    return [v for v in names if STUDY.resolve(v)[1].n_agents_range is not None]
+    return [v for v in names
+            if not STUDY.is_imported(v) and STUDY.resolve(v)[1].n_agents_range is not None]
+
+
+def import_sources(wildcards):
+    """The files an imported (task, variant) reads, in study.seeds order (import.smk)."""
+    return [str(STUDY.import_source(wildcards.task, s)) for s in STUDY.seeds]
 
 
 def train_rule(variant):
-    """The rule that trains a variant's seeds."""
+    """The rule that writes a variant's policy.pt files (trains or imports them)."""
+    if STUDY.is_imported(variant):
+        return "import_policy"
     if variant in per_seed_variants():
         return "train_seed"
     return "train" if variant in STUDY.variants else "train_ablation"
@@ -208,8 +218,9 @@ def manifest_entries():
     tables hold every metric computed from them.
     """
     entries = {path: TABLE_RULES[name] for name, path in TABLES.items()}
-    for t, v, s in STUDY.train_jobs():
-        for name in ("policy.pt", "curve.parquet"):
+    for t, v, s in STUDY.policy_jobs():
+        names = ("policy.pt",) if STUDY.is_imported(v) else ("policy.pt", "curve.parquet")
+        for name in names:
             entries[f"{train_dir(t, v, s)}/{name}"] = train_rule(v)
     entries.update({path: "ablation_group" for path in ablation_targets()})
     entries[RESOLVED_CONFIG] = "resolved_config"

@@ -33,6 +33,10 @@ set-resources:
     # Scale-aware variants: one seed per job.
     runtime: 60
     mem_mb: 1500
+  import_policy:
+    # Imported policies: one (task, variant), a small file per seed.
+    runtime: 10
+    mem_mb: 1000
   evaluate_main: &evaluate_job
     # One (task, variant): every seed x every N.
     runtime: 60

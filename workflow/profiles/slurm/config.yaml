@@ -73,6 +73,10 @@ set-resources:
     # Scale-aware variants: one seed per job (N is drawn per seed).
     runtime: 60
     mem_mb: 1500
+  import_policy:
+    # Imported policies (imports.variants): one (task, variant), a small file per seed.
+    runtime: 10
+    mem_mb: 1000
   evaluate_main: &evaluate_job
     # One (task, variant): every seed x every N (8 x 17 batches of 32 episodes).
     runtime: 60
