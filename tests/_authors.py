@@ -34,15 +34,18 @@ class AuthorsLayoutNet(nn.Module):
 def authors_state_dict(seed: int, **kwargs) -> dict[str, torch.Tensor]:
     """The state dict of an :class:`AuthorsLayoutNet` with weights from ``seed``.
 
-    Its attention vectors are redrawn wider than PyG's glorot init, so that the
-    attention weights (and with them duplicate edges and tie order) matter.
+    Its weights are redrawn so that the argmax depends on which neighbours an agent
+    hears, as a trained policy's does: N(0, 1) everywhere but the GAT's input weight,
+    N(0, 0.1^2), which keeps tanh out of saturation by the agent-index feature. On
+    the authors' starts at N = 10 and 12 the tie order then changes the first
+    actions in about a quarter of the episodes (33 of 128 for seeds 0..3).
     """
     torch.manual_seed(seed)
     net = AuthorsLayoutNet(**kwargs)
     with torch.no_grad():
-        net.conv1.att_src.normal_(0.0, 1.0)
-        net.conv1.att_dst.normal_(0.0, 1.0)
-        net.conv1.bias.normal_(0.0, 0.1)
+        for p in net.parameters():
+            p.normal_(0.0, 1.0)
+        net.conv1.lin.weight.normal_(0.0, 0.1)
     return net.state_dict()
 
 

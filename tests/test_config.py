@@ -13,6 +13,7 @@ from swarmscale.config import (
     BenchConfig,
     ConfigError,
     EvalConfig,
+    ImportsSection,
     ModelConfig,
     ReportConfig,
     StudyConfig,
@@ -78,7 +79,7 @@ def test_bench_and_report_are_typed(paper_cfg):
 # --- the schema is written from the dataclasses: one declaration per value
 
 CONFIG_CLASSES = (TaskConfig, ModelConfig, TrainConfig, EvalConfig, BenchConfig, ReportConfig,
-                  StudySection, AblationsSection)
+                  StudySection, AblationsSection, ImportsSection)
 
 
 def test_committed_schema_is_the_generated_one():
@@ -94,7 +95,8 @@ def _field_schemas(schema):
             EvalConfig: props["evaluate"]["properties"], BenchConfig: props["bench"]["properties"],
             ReportConfig: props["report"]["properties"],
             StudySection: props["study"]["properties"],
-            AblationsSection: props["ablations"]["properties"]}
+            AblationsSection: props["ablations"]["properties"],
+            ImportsSection: props["imports"]["properties"]}
 
 
 def _scalar(schema):

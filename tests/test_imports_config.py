@@ -120,3 +120,10 @@ def test_no_imports_section_means_nothing_imported(profile):
     study = validate_config(paper)
     assert study.imports == ImportsSection() and study.imports.variants == ()
     study.check_imports()
+
+
+def test_config_yaml_states_the_defaults():
+    paper = load_config(["config/config.yaml"])
+    assert ImportsSection.from_dict(paper["imports"]) == ImportsSection()
+    with pytest.raises(ConfigError, match=r"imports: unknown key\(s\) \['dirs'\]"):
+        ImportsSection.from_dict({"dirs": "x"})

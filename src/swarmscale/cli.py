@@ -91,9 +91,11 @@ def _cmd_export_policy(args: argparse.Namespace) -> int:
 
 
 def _cmd_view(args: argparse.Namespace) -> int:
+    import dataclasses
+
     import torch
 
-    from swarmscale.evaluation.evaluate import episode_seeds, resolve_policy, rollout
+    from swarmscale.evaluation.evaluate import episode_starts, resolve_policy, rollout
     from swarmscale.evaluation.trajectories import Scene
     from swarmscale.evaluation.viewer import stream
 
@@ -105,8 +107,9 @@ def _cmd_view(args: argparse.Namespace) -> int:
     policy, run, _ = resolve_policy(study, args.task, args.variant, args.seed, args.policy)
     task = study.task_config(args.task, args.variant).for_evaluation()
     torch.set_num_threads(1)
-    positions, _ = rollout(policy, task, args.n, episode_seeds(study.evaluate.seed, args.episodes),
-                           run.model.k)
+    ev = dataclasses.replace(study.evaluate, episodes=args.episodes)  # evaluate.starts applies
+    seeds, centres = episode_starts(task, ev)
+    positions, _ = rollout(policy, task, args.n, seeds, run.model.k, centres=centres)
     sent = stream(
         positions.numpy(), Scene.of(task, study.evaluate.goal_radius),
         port=args.port, speed=args.speed, loops=args.loops,
