@@ -9,11 +9,13 @@ from swarmscale.evaluation.trajectories import (
     EPISODE_GAP_STEPS,
     SCENE_TOPIC,
     STATE_TOPIC,
+    Recording,
     Scene,
     episode_step,
     episode_time_ns,
     read_episode,
     read_metadata,
+    write_recording,
     write_trajectories,
 )
 
@@ -115,6 +117,27 @@ def test_rerun_writes_identical_bytes(tmp_path, mcap_file):
     other = positions()
     other[1, 0, 0, 0] += 0.5
     assert write(tmp_path / "other.mcap", pos=other).read_bytes() != mcap_file.read_bytes()
+
+
+def test_recorded_bytes_equal_the_sdk_typed_channels(tmp_path, mcap_file):
+    """Encoded messages on raw channels give the file the SDK's typed channels write."""
+    from swarmscale.bench.eval_reference import reference_write_trajectories
+
+    scene = Scene(dt=0.1, agent_radius=0.05, goal=(-0.8, 0.8), goal_radius=0.1,
+                  obstacle_center=(-0.1, 0.1), obstacle_radius=0.2)
+    meta = {"task": "obstacle_avoidance", "config": {"k": 5}, "episode_seeds": [1, 2]}
+    typed = reference_write_trajectories(tmp_path / "typed.mcap", positions(), scene,
+                                         metadata=meta)
+    assert typed.read_bytes() == mcap_file.read_bytes()
+    # one recording, several files: the same bytes as writing each from the positions
+    recording = Recording.of(positions(), scene)
+    assert (recording.steps, recording.episodes, recording.n_agents) == (T, B, N)
+    assert len(recording.messages) == B * (T + 1)
+    for name in ("a.mcap", "b.mcap"):
+        path = write_recording(tmp_path / name, recording, metadata=meta)
+        assert path.read_bytes() == mcap_file.read_bytes()
+    other = write_recording(tmp_path / "c.mcap", recording, metadata={**meta, "seed": 3})
+    assert other.read_bytes() != mcap_file.read_bytes() and read_metadata(other)["seed"] == 3
 
 
 def test_no_obstacle_atomic_and_bad_input(tmp_path):

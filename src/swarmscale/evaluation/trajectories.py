@@ -33,6 +33,17 @@ resolved run and evaluation config (JSON), the episode seeds, the time layout
 and package versions. Nothing in a file depends on the wall clock: the same
 trajectories give the same bytes. The file is written to a temporary sibling
 and renamed, so a killed job leaves no file under the final name.
+
+Writing is two steps. :meth:`Recording.of` builds every message with the SDK's
+message classes and encodes it with the SDK's own ``encode()``; almost all of a
+file's cost is building those Python objects (several per agent and step), the
+encoding is a few percent of it. :func:`write_recording` then logs the
+encoded bytes on raw ``protobuf`` channels that carry the SDK's schemas
+(``foxglove.Channel``), which gives the very bytes that logging the message
+objects on the SDK's typed channels gives, without converting every object a
+second time. One recording can be written to several files (the greedy
+baseline's, identical for every seed but for the metadata record) at the cost
+of the compression alone.
 """
 
 from __future__ import annotations
@@ -47,7 +58,6 @@ from typing import TYPE_CHECKING, Any
 import foxglove
 import numpy as np
 import pandas as pd
-from foxglove.channels import PosesInFrameChannel, SceneUpdateChannel
 from foxglove.mcap import MCAPWriteOptions
 from foxglove.messages import (
     Color,
@@ -84,6 +94,8 @@ __all__ = [
     "episode_step",
     "checked_positions",
     "scene_messages",
+    "Recording",
+    "write_recording",
     "write_trajectories",
     "read_metadata",
     "read_episode",
@@ -239,6 +251,90 @@ def checked_positions(positions: np.ndarray) -> np.ndarray:
     return pos
 
 
+@dataclasses.dataclass(frozen=True)
+class Recording:
+    """Every message of one batch of episodes, encoded once, ready for any number of files.
+
+    Build it with :meth:`of`; :func:`write_recording` writes it.
+    """
+
+    steps: int
+    """Steps T per episode (the messages cover steps 0..T)."""
+    episodes: int
+    """Episodes B, laid end to end on the timeline."""
+    n_agents: int
+    """Agents N per episode."""
+    dt: float
+    """Simulation step in seconds (the timeline's unit)."""
+    messages: tuple[tuple[int, bytes, bytes], ...]
+    """``(log_time_ns, /scene bytes, /state bytes)`` per step, in timeline order."""
+
+    @classmethod
+    def of(cls, positions: np.ndarray, scene: Scene) -> Recording:
+        """Build and encode the messages of :func:`scene_messages` for ``positions``.
+
+        Shapes:
+            positions: (T + 1, B, N, 2)
+
+        Raises:
+            ValueError: On a bad shape or non-finite positions.
+        """
+        pos = checked_positions(positions)
+        messages = tuple((ns, update.encode(), poses.encode())
+                         for ns, update, poses in scene_messages(pos, scene))
+        return cls(steps=pos.shape[0] - 1, episodes=pos.shape[1], n_agents=pos.shape[2],
+                   dt=scene.dt, messages=messages)
+
+
+def write_recording(path: str | Path, recording: Recording, *,
+                    metadata: Mapping[str, Any]) -> Path:
+    """Write an encoded recording to an MCAP file, atomically.
+
+    The channels are raw ``protobuf`` channels with the SDK's own schemas of
+    ``foxglove.SceneUpdate`` and ``foxglove.PosesInFrame``; the file is the
+    one the SDK's typed channels write for the same messages, byte for byte
+    (``tests/evaluation/test_trajectories.py``).
+
+    Args:
+        path: Destination ``.mcap`` file.
+        recording: The encoded messages (:meth:`Recording.of`).
+        metadata: JSON-serialisable values for the ``swarmscale`` metadata record
+            (package versions and the time layout are added).
+
+    Returns:
+        The destination path.
+    """
+    from foxglove.messages import PosesInFrame, SceneUpdate
+
+    path = Path(path)
+    meta = {k: v if isinstance(v, str) else json.dumps(v, sort_keys=True) for k, v in
+            metadata.items()}
+    meta["versions"] = json.dumps(package_versions(), sort_keys=True)
+    meta["time_layout"] = json.dumps({
+        "log_time_ns": "(episode * (T + 1 + gap) + step) * dt * 1e9",
+        "T": recording.steps, "gap": EPISODE_GAP_STEPS, "dt": recording.dt,
+        "episodes": recording.episodes, "n_agents": recording.n_agents,
+    })
+    # a context of its own: the file gets exactly these channels, whatever else logs
+    ctx = foxglove.Context()
+    options = MCAPWriteOptions(profile="", compression_threads=0)  # single-threaded: same bytes
+    with atomic_path(path) as tmp:
+        writer = foxglove.open_mcap(tmp, allow_overwrite=True, context=ctx,
+                                    writer_options=options)
+        try:
+            scene_ch = foxglove.Channel(SCENE_TOPIC, schema=SceneUpdate.get_schema(),
+                                        message_encoding="protobuf", context=ctx)
+            state_ch = foxglove.Channel(STATE_TOPIC, schema=PosesInFrame.get_schema(),
+                                        message_encoding="protobuf", context=ctx)
+            writer.write_metadata(METADATA_NAME, meta)
+            for ns, update, poses in recording.messages:
+                scene_ch.log(update, log_time=ns)
+                state_ch.log(poses, log_time=ns)
+        finally:
+            writer.close()
+    return path
+
+
 def write_trajectories(
     path: str | Path,
     positions: np.ndarray,
@@ -247,6 +343,8 @@ def write_trajectories(
     metadata: Mapping[str, Any],
 ) -> Path:
     """Write all episodes of one evaluation job to an MCAP file, atomically.
+
+    :meth:`Recording.of` then :func:`write_recording`.
 
     Args:
         path: Destination ``.mcap`` file.
@@ -264,33 +362,7 @@ def write_trajectories(
     Raises:
         ValueError: On a bad shape or non-finite positions (nothing written).
     """
-    path = Path(path)
-    pos = checked_positions(positions)
-    steps, episodes, n = pos.shape[0] - 1, pos.shape[1], pos.shape[2]
-    meta = {k: v if isinstance(v, str) else json.dumps(v, sort_keys=True) for k, v in
-            metadata.items()}
-    meta["versions"] = json.dumps(package_versions(), sort_keys=True)
-    meta["time_layout"] = json.dumps({
-        "log_time_ns": "(episode * (T + 1 + gap) + step) * dt * 1e9",
-        "T": steps, "gap": EPISODE_GAP_STEPS, "dt": scene.dt, "episodes": episodes,
-        "n_agents": n,
-    })
-    # a context of its own: the file gets exactly these channels, whatever else logs
-    ctx = foxglove.Context()
-    options = MCAPWriteOptions(profile="", compression_threads=0)  # single-threaded: same bytes
-    with atomic_path(path) as tmp:
-        writer = foxglove.open_mcap(tmp, allow_overwrite=True, context=ctx,
-                                    writer_options=options)
-        try:
-            scene_ch = SceneUpdateChannel(SCENE_TOPIC, context=ctx)
-            state_ch = PosesInFrameChannel(STATE_TOPIC, context=ctx)
-            writer.write_metadata(METADATA_NAME, meta)
-            for ns, update, poses in scene_messages(pos, scene):
-                scene_ch.log(update, log_time=ns)
-                state_ch.log(poses, log_time=ns)
-        finally:
-            writer.close()
-    return path
+    return write_recording(path, Recording.of(positions, scene), metadata=metadata)
 
 
 def _reader(fh):
