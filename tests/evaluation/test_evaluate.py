@@ -10,6 +10,7 @@ from swarmscale.aggregate import aggregate
 from swarmscale.config import ConfigError, validate_config
 from swarmscale.evaluation.evaluate import episode_seeds, evaluate_group, job_paths
 from swarmscale.evaluation.trajectories import read_episode
+from swarmscale.evaluation.trajectories import read_metadata as read_mcap_metadata
 from swarmscale.policy.checkpoint import CheckpointError, save_policy
 from swarmscale.policy.model import GraphQNetwork
 from swarmscale.tables import EVAL_SCHEMA, POSITIONS_SCHEMA, SchemaError, read_metadata
@@ -185,26 +186,73 @@ def test_every_size_is_validated_before_any_work(study, policy, tmp_path):
     assert list(tmp_path.iterdir()) == []
 
 
-@pytest.mark.parametrize("variant", ["dgql", "random"])
-def test_evaluate_group_across_seeds_equals_one_job_each(study, tmp_path, variant):
+def checkpoints(study, root, seeds=(0, 1, 2)):
+    """One checkpoint per seed, each network initialised from its own seed (different weights)."""
     paths = {}
-    for s in (0, 1):
+    for s in seeds:
         run = study.run("obstacle_avoidance", "dgql", s)
         torch.manual_seed(s)
-        paths[s] = save_policy(tmp_path / f"p{s}.pt", GraphQNetwork(run.model), run, 0, 0.0)
-        if variant != "dgql":
-            paths[s] = None
-    outs = {(s, n): job_paths(tmp_path / "group" / f"{s}-{n}") for s in (0, 1) for n in (3, 5)}
+        paths[s] = save_policy(root / f"p{s}.pt", GraphQNetwork(run.model), run, 0, 0.0)
+    return paths
+
+
+@pytest.mark.parametrize("variant", ["dgql", "random", "greedy"])
+def test_seed_inside_a_stacked_job_equals_the_seed_alone(study, tmp_path, variant, monkeypatch):
+    """The acceptance test of the seed-stacked evaluation: same rows, same files, bit for bit."""
+    from swarmscale.evaluation import stacked
+
+    calls = []
+    real_act = stacked.StackedPolicy.act
+    monkeypatch.setattr(stacked.StackedPolicy, "act",
+                        lambda self, obs, k: calls.append(self.seeds) or real_act(self, obs, k))
+    paths = checkpoints(study, tmp_path)
+    if variant != "dgql":
+        paths = dict.fromkeys(paths)
+    outs = {(s, n): job_paths(tmp_path / "group" / f"{s}-{n}") for s in paths for n in (3, 5)}
     evaluate_group(study, "obstacle_avoidance", variant, outs, paths)
+    # dgql: every step of both sizes is one forward of the three seeds' networks
+    assert calls == ([3] * 2 * STEPS if variant == "dgql" else [])
     for s, n in outs:
         one = run_eval(study, tmp_path / "single" / f"{s}-{n}", variant=variant,
                        policy_path=paths[s], n=n, seed=s)
         grouped = pd.read_parquet(tmp_path / "group" / f"{s}-{n}" / "episodes.parquet")
-        pd.testing.assert_frame_equal(grouped, one)
+        pd.testing.assert_frame_equal(grouped, one, check_exact=True)
         pd.testing.assert_frame_equal(
             pd.read_parquet(tmp_path / "group" / f"{s}-{n}" / "positions.parquet"),
             pd.read_parquet(tmp_path / "single" / f"{s}-{n}" / "positions.parquet"),
+            check_exact=True,
         )
+        assert ((tmp_path / "group" / f"{s}-{n}" / "trajectories.mcap").read_bytes()
+                == (tmp_path / "single" / f"{s}-{n}" / "trajectories.mcap").read_bytes())
+
+
+def test_greedy_is_played_once_per_size_and_written_for_every_seed(study, tmp_path, monkeypatch):
+    from swarmscale.evaluation import evaluate
+
+    played = []
+    real = evaluate.rollout_blocks
+    monkeypatch.setattr(evaluate, "rollout_blocks",
+                        lambda policies, *a, **kw: played.append(len(policies))
+                        or real(policies, *a, **kw))
+    outs = {(s, n): job_paths(tmp_path / f"{s}-{n}") for s in (0, 4, 7) for n in (3, 5)}
+    frames = evaluate_group(study, "go_to_position", "greedy", outs, dict.fromkeys((0, 4, 7)))
+    assert played == [1, 1]  # one block of E episodes per size, not one per seed
+    for n in (3, 5):
+        a, b = frames[(0, n)], frames[(7, n)]
+        assert (a.seed == 0).all() and (b.seed == 7).all()
+        pd.testing.assert_frame_equal(a.drop(columns="seed"), b.drop(columns="seed"),
+                                      check_exact=True)
+        pos = [pd.read_parquet(outs[(s, n)][1]) for s in (0, 7)]
+        pd.testing.assert_frame_equal(pos[0].drop(columns="seed"), pos[1].drop(columns="seed"))
+        meta = [read_mcap_metadata(outs[(s, n)][2]) for s in (0, 7)]
+        assert (meta[0]["seed"], meta[1]["seed"]) == (0, 7)
+
+
+def test_random_baseline_is_played_per_seed(study, tmp_path):
+    """The random baseline's generator is seeded per seed: its seeds' episodes differ."""
+    outs = {(s, 5): job_paths(tmp_path / str(s)) for s in (0, 1)}
+    frames = evaluate_group(study, "obstacle_avoidance", "random", outs, {0: None, 1: None})
+    assert not frames[(0, 5)].terminal_distance.equals(frames[(1, 5)].terminal_distance)
 
 
 def test_job_paths_are_the_dag_file_names(study, tmp_path):

@@ -66,3 +66,15 @@ def test_random_is_seeded_and_uniform():
     torch.manual_seed(0)
     RandomPolicy(torch.Generator().manual_seed(3)).act(obs, 5)
     assert torch.equal(torch.rand(1), before)
+
+
+def test_deterministic_baselines_act_the_same_for_every_seed():
+    """greedy's actions do not depend on the seed (a job plays it once); random's do."""
+    from swarmscale.policy.baselines import DETERMINISTIC_BASELINES
+
+    assert DETERMINISTIC_BASELINES == ("greedy",) and set(DETERMINISTIC_BASELINES) <= set(BASELINES)
+    task = TaskConfig(name="go_to_position")
+    obs = torch.randn(4, 12, 6, generator=torch.Generator().manual_seed(0))
+    for name in BASELINES:
+        a, b = (make_baseline(name, task, s).act(obs, 5) for s in (0, 7))
+        assert torch.equal(a, b) == (name in DETERMINISTIC_BASELINES), name

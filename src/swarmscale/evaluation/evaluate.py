@@ -25,7 +25,23 @@ either, only on the task's spawn distribution.
 and sizes of one variant in one process (one (seed, N) is the special case
 ``swarmscale evaluate`` runs, with :func:`job_paths`). The per-job imports and
 checkpoint loads are paid once, and VMAS, whose step cost is nearly flat in
-the batch size, plays all seeds of a size in one batch.
+the batch size, plays all seeds of a size in one batch. How a size is
+played depends on the policies (:func:`play_size`):
+
+* learned networks of one architecture act in one seed-stacked forward
+  (:class:`swarmscale.evaluation.stacked.StackedPolicy`); a seed's episodes
+  are bitwise those it plays alone;
+* a deterministic baseline (:data:`swarmscale.policy.baselines.DETERMINISTIC_BASELINES`,
+  greedy) is played once per (task, N, episode): its episodes do not depend
+  on the seed, so every seed's files are written from that one play, with
+  the seed in their identity columns (the table keeps one row per seed, as
+  before; docs/METRICS.md);
+* any other policy (the random baseline, whose generator is seeded per seed;
+  the authors' test graph) acts block by block (:func:`rollout_blocks`).
+
+The three files of every (seed, N) are written from that play; the MCAP
+messages are encoded once per distinct play
+(:class:`swarmscale.evaluation.trajectories.Recording`).
 
 Inputs are validated before any compute (swarm size, task, variant,
 checkpoint file, task and variant of the checkpoint), and the three outputs
@@ -49,8 +65,8 @@ from torch import Tensor
 
 from swarmscale.config import BASELINES, ConfigError, EvalConfig, RunConfig, StudyConfig, TaskConfig
 from swarmscale.evaluation.metrics import episode_metrics
-from swarmscale.evaluation.trajectories import Scene, write_trajectories
-from swarmscale.policy.baselines import Policy, make_baseline
+from swarmscale.evaluation.trajectories import Recording, Scene, write_recording
+from swarmscale.policy.baselines import DETERMINISTIC_BASELINES, Policy, make_baseline
 from swarmscale.sim.env import ForceSwarmEnv, SwarmEnv
 from swarmscale.sim.tasks import start_centre
 from swarmscale.tables import (
@@ -146,6 +162,45 @@ def rollout_blocks(
         positions.append(env.positions().clone())
         rewards.append(reward.clone())
     return torch.stack(positions), torch.stack(rewards)
+
+
+def play_size(
+    variant: str, policies: Sequence[tuple[Policy, int]], seeds_in_block: Sequence[int],
+    task: TaskConfig, n_agents: int, seeds: list[int],
+) -> tuple[Tensor, Tensor, list[int]]:
+    """Play the episodes of every seed's policy at one size, sharing what can be shared.
+
+    Args:
+        variant: The variant (a deterministic baseline is played once for all seeds).
+        policies: ``(policy, k)`` per training seed, in block order.
+        seeds_in_block: The training seed of each entry of ``policies`` (for the log).
+        task: The task in its evaluation form.
+        n_agents: Swarm size N.
+        seeds: The E start-state seeds every policy plays.
+
+    Returns:
+        positions, rewards and, per entry of ``policies``, the block of the
+        output that holds its episodes (rows ``block * E .. (block + 1) * E - 1``).
+
+    Shapes:
+        output: positions (T + 1, P * E, N, 2), rewards (T, P * E, N), P distinct plays
+    """
+    if variant in DETERMINISTIC_BASELINES:
+        log.info("%s is deterministic: one play of N=%d for seeds %s", variant, n_agents,
+                 list(seeds_in_block))
+        positions, rewards = rollout_blocks(policies[:1], task, n_agents, seeds)
+        return positions, rewards, [0] * len(policies)
+    from swarmscale.evaluation.stacked import StackedPolicy
+
+    ks = {k for _, k in policies}
+    stacked = StackedPolicy.of([p for p, _ in policies]) if len(ks) == 1 else None
+    if stacked is None:
+        positions, rewards = rollout_blocks(policies, task, n_agents, seeds)
+    else:
+        env = ForceSwarmEnv(task, n_agents, num_envs=len(seeds) * len(policies))
+        positions, rewards = rollout(stacked, task, n_agents, list(seeds) * len(policies),
+                                     ks.pop(), env=env)
+    return positions, rewards, list(range(len(policies)))
 
 
 def resolve_policy(
@@ -244,8 +299,12 @@ def _check_sizes(sizes: list[int]) -> None:
 def _write_outputs(
     run: RunConfig, task: TaskConfig, ev: EvalConfig, n_agents: int, seeds: list[int],
     positions: Tensor, episodes: pd.DataFrame, extra: dict[str, Any], outs: list[Path],
+    recording: Recording,
 ) -> None:
-    """Stage the three outputs of one size under temporary names, then rename all three."""
+    """Stage the three outputs of one size under temporary names, then rename all three.
+
+    ``recording`` holds the MCAP messages of ``positions`` (:meth:`Recording.of`).
+    """
     record = min(ev.record_episodes, ev.episodes)
     pos_df = positions_frame(run, n_agents, positions, record)
     meta = provenance(
@@ -256,8 +315,8 @@ def _write_outputs(
         staged = [stack.enter_context(atomic_path(p)) for p in outs]
         write_table(episodes, staged[0], EVAL_SCHEMA, meta)
         write_table(pos_df, staged[1], POSITIONS_SCHEMA, meta)
-        write_trajectories(
-            staged[2], positions.numpy(), Scene.of(task, ev.goal_radius),
+        write_recording(
+            staged[2], recording,
             metadata={
                 "task": task.name, "variant": run.variant, "seed": int(run.seed),
                 "n_agents": n_agents, "episodes": ev.episodes, "episode_seeds": seeds,
@@ -279,8 +338,9 @@ def evaluate_group(
     """Evaluate the policies of several seeds of one variant at several sizes, in one process.
 
     Writes the three files of every (seed, N); pays the imports and checkpoint
-    loads once and plays all seeds of a size in one VMAS batch
-    (:func:`rollout_blocks`), with the same values as one batch per seed.
+    loads once and plays all seeds of a size in one VMAS batch (:func:`play_size`:
+    one seed-stacked forward for learned networks, one play for all seeds of a
+    deterministic baseline), with the same values as one job per seed.
 
     Args:
         study: The validated study config.
@@ -319,6 +379,7 @@ def evaluate_group(
     task_cfg = study.task_config(task, variant).for_evaluation()
     if threads is not None:
         torch.set_num_threads(int(threads))
+    scene = Scene.of(task_cfg, ev.goal_radius)
     results = {}
     e = ev.episodes
     for n in sizes:
@@ -332,14 +393,19 @@ def evaluate_group(
              else resolved[s][0], resolved[s][1].model.k)
             for s in block
         ]
-        positions, rewards = rollout_blocks(policies, task_cfg, n, seeds[n])
+        positions, rewards, where = play_size(variant, policies, block, task_cfg, n, seeds[n])
+        played: dict[int, tuple[Tensor, dict[str, Tensor], Recording]] = {}
         for j, s in enumerate(block):
+            if where[j] not in played:  # metrics and MCAP messages once per distinct play
+                rows = slice(where[j] * e, (where[j] + 1) * e)
+                metrics = episode_metrics(positions[:, rows], rewards[:, rows], task_cfg, ev)
+                pos = positions[:, rows].contiguous()
+                played[where[j]] = pos, metrics, Recording.of(pos.numpy(), scene)
+            pos, metrics, recording = played[where[j]]
             _, run, extra = resolved[s]
-            pos, rew = positions[:, j * e:(j + 1) * e], rewards[:, j * e:(j + 1) * e]
-            metrics = episode_metrics(pos, rew, task_cfg, ev)
             episodes = episodes_frame(run, task_cfg, n, seeds[n], metrics)
-            _write_outputs(run, task_cfg, ev, n, seeds[n], pos.contiguous(), episodes, extra,
-                           outs[(s, n)])
+            _write_outputs(run, task_cfg, ev, n, seeds[n], pos, episodes, extra,
+                           outs[(s, n)], recording)
             results[(s, n)] = episodes
     return results
 

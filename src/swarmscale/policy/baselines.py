@@ -103,6 +103,15 @@ def _greedy(task: TaskConfig, seed: int) -> GreedyPolicy:
     return GreedyPolicy(stay_radius=task.agent_radius)
 
 
+DETERMINISTIC_BASELINES: tuple[str, ...] = ("greedy",)
+"""Baselines whose actions are a function of the observation alone, whatever the seed.
+
+Every seed of such a baseline plays the same episodes, so an evaluation job
+plays it once per (task, N, episode) and writes that play under every seed
+(:func:`swarmscale.evaluation.evaluate.play_size`). The random baseline is not
+one: its generator is seeded with the job's seed.
+"""
+
 BASELINE_POLICIES: dict[str, Callable[[TaskConfig, int], Policy]] = {
     "random": _random,
     "greedy": _greedy,
@@ -110,6 +119,7 @@ BASELINE_POLICIES: dict[str, Callable[[TaskConfig, int], Policy]] = {
 """Baseline name -> factory ``(task, seed) -> policy`` (keys = :data:`config.BASELINES`)."""
 
 assert tuple(BASELINE_POLICIES) == BASELINES, "BASELINE_POLICIES must cover config.BASELINES"
+assert set(DETERMINISTIC_BASELINES) <= set(BASELINES), "DETERMINISTIC_BASELINES must be baselines"
 
 
 def make_baseline(name: str, task: TaskConfig, seed: int) -> Policy:
