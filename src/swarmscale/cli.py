@@ -153,15 +153,18 @@ def _add_bench(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--json", action="store_true", help="print the result as JSON")
     p.add_argument("--child", action="store_true", help=argparse.SUPPRESS)
 
-    p = add("eval", "measured projection of every evaluation job of a study")
+    p = add("eval", "evaluation jobs vs the job of 31661be: ratio, MCAP cost, peak RSS")
     p.add_argument("--config", nargs="+", default=[DEFAULT_CONFIG])
     p.add_argument("--sizes", nargs="+", type=int, default=None,
                    help="sample swarm sizes (default: min, middle, max of evaluate.n_agents)")
+    p.add_argument("--rounds", type=int, default=2,
+                   help="times each side runs each job, alternating which goes first")
+    p.add_argument("--policies", default=None, metavar="RESULTS_DIR",
+                   help="trained checkpoints from a results tree (default: fresh networks)")
     p.add_argument("--cores", type=int, default=2)
-    p.add_argument("--no-group", action="store_true",
-                   help="skip timing the all-seeds-in-one-batch layout (evaluate_group)")
     p.add_argument("--efficiency", type=float, default=0.75,
                    help="parallel efficiency of --cores one-thread jobs (docs/PERFORMANCE.md)")
+    p.add_argument("--json", action="store_true", help="also print the summary as JSON")
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -44,9 +44,9 @@ def test_bench_subcommands_own_their_flags():
     train = parser.parse_args(["bench", "train", "--episodes", "3", "--configfile", "a.yaml"])
     assert (train.episodes, train.reference_episodes, train.seeds) == (3, 30, 8)
     assert train.config == ["a.yaml"] and not train.child
-    ev = parser.parse_args(["bench", "eval", "--sizes", "10", "20", "--no-group"])
-    assert (ev.sizes, ev.no_group, ev.cores, ev.config) == ([10, 20], True, 2,
-                                                           ["config/config.yaml"])
+    ev = parser.parse_args(["bench", "eval", "--sizes", "10", "20", "--policies", "results"])
+    assert (ev.sizes, ev.rounds, ev.policies, ev.cores, ev.config) == (
+        [10, 20], 2, "results", 2, ["config/config.yaml"])
     with pytest.raises(SystemExit):
         parser.parse_args(["bench", "cost", "--bogus"])
 

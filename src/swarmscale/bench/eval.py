@@ -1,39 +1,47 @@
-"""How long do all evaluations of a study take? A measured projection.
+"""Evaluation throughput: today's evaluation job against the job of 31661be, in one run.
 
-``swarmscale bench eval [--config config/config.yaml ...] [--sizes 10 20 30]``
+``swarmscale bench eval [--config config/config.yaml ...] [--sizes 10 20 30]
+[--rounds 2] [--policies RESULTS_DIR]``
 
-Runs real evaluation jobs (:func:`swarmscale.evaluation.evaluate.evaluate_group`
-for one (seed, N), outputs in a temporary directory) for a sample of swarm
-sizes, for every task and every kind of policy (a randomly initialised graph
-Q-network saved as a checkpoint for each learned variant, and every
-baseline), one thread each. Job time is
-split into its parts (env construction + rollout, metrics, Parquet, MCAP)
-and fitted as ``a + b N + c N^2`` per (task, policy kind), then summed over
-every job of ``StudyConfig.eval_jobs()``.
+For every task of the config and every policy the paper evaluates (the main
+variants with all ``study.seeds``, and each baseline), the evaluation job of
+a sample of swarm sizes is run twice over, in one process with one torch
+thread, alternating which side goes first:
 
-The fixed per-job costs that a Snakemake ``script:`` job pays before any
-evaluation are measured separately in fresh interpreters: Python start and
-the imports of ``swarmscale.evaluation.evaluate`` (torch, VMAS, PyG) and of
-``snakemake``. Two projections are printed for ``--cores`` cores (default
-2, with the parallel efficiency ``--efficiency`` of one-thread torch
-processes, measured in docs/PERFORMANCE.md):
+* **new**: :func:`swarmscale.evaluation.evaluate.evaluate_group`, the DAG's job
+  (seed-stacked forward, greedy played once, MCAP messages encoded once and
+  logged as bytes);
+* **reference**: :func:`swarmscale.bench.eval_reference.reference_evaluate_group`,
+  the job as it was at commit 31661be (one decentralised forward per seed,
+  greedy played per seed, MCAP objects logged on typed channels).
 
-* one job per (task, variant, seed, N), the DAG as it is: compute + fixed cost per job;
-* one job per (task, variant, seed) looping over all N in one process
-  (:func:`swarmscale.evaluation.evaluate.evaluate_group` with one seed): the fixed
-  cost is paid once per policy instead of once per size;
-* one job per (task, variant) playing all seeds of a size in one VMAS batch
-  (:func:`swarmscale.evaluation.evaluate.evaluate_group`), timed directly (the ablation
-  variants' smaller seed sets are scaled linearly, which overstates them:
-  VMAS cost is nearly flat in the batch size).
+Both write the per-(seed, N) files of a real job into a temporary directory;
+the files of the two sides are then compared value by value (Parquet) and
+byte by byte (MCAP), and the count of identical files is printed: the ratio
+is only honest where the work is the same. Each side's time is split into
+its parts (rollout, metrics, Parquet, MCAP), and the MCAP writer's cost is
+printed per env step (one step of one episode) and per agent-step.
 
-Throughput is reported as jobs/s, episodes/s and env steps/s (one env step
-= one step of one episode, i.e. N agent-steps).
+Printed: per (task, policy, N) the process CPU seconds of both sides and their
+ratio; per (task, policy) and in all the CPU-second ratio (and the wall-second
+ratio beside it: on a shared machine CPU time is what compares); a projection
+of the paper's whole evaluation (every size of ``evaluate.n_agents``, fitted
+as ``a + b N + c N^2`` per side from the sampled sizes, plus the fixed cost of
+a job's interpreter and imports, measured in fresh interpreters) on
+``--cores`` cores; the load average before and after; and the peak RSS of
+one real job of the largest policy at the largest size, run alone in a
+child process, next to this process's own (an upper bound).
+
+Checkpoints: ``--policies RESULTS_DIR`` reads the trained ``policy.pt`` of every
+seed from a results tree (``RESULTS_DIR/train/task=.../variant=.../seed=.../``);
+without it each seed gets a randomly initialised network of its own seed.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
+import json
 import logging
 import os
 import resource
@@ -41,235 +49,346 @@ import subprocess
 import sys
 import tempfile
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
+from typing import Any
 
 import numpy as np
+import pandas as pd
 import torch
 
 from swarmscale.config import BASELINES, StudyConfig, load_config, validate_config
 
 log = logging.getLogger(__name__)
 
+__all__ = ["checkpoints", "command", "compare_outputs", "fixed_overhead", "time_job"]
+
+SIDES = ("reference", "new")
+
 
 def fixed_overhead(repeats: int = 2) -> dict[str, float]:
-    """Seconds of a fresh interpreter that imports what an evaluation job imports.
+    """CPU and wall seconds of a fresh interpreter importing what a job's script imports.
 
     Returns:
-        ``python`` (bare start), ``imports`` (start + swarmscale.evaluation.evaluate and the
-        checkpoint/execute modules) and ``snakemake`` (the same + snakemake), wall
-        seconds, and the same keys with ``_cpu`` (CPU seconds), minima over repeats.
+        ``cpu`` and ``wall``: minima over ``repeats`` of starting Python and
+        importing snakemake's script module, the evaluation, checkpoint and
+        execution modules.
     """
-    cmds = {
-        "python": "pass",
-        "imports": "import swarmscale.evaluation.evaluate, swarmscale.policy.checkpoint, "
-                   "swarmscale.policy.execute",
-        "snakemake": "import snakemake.script, snakemake.io; "
-                     "import swarmscale.evaluation.evaluate, "
-                     "swarmscale.policy.checkpoint, swarmscale.policy.execute",
-    }
-    out = {}
-    for name, code in cmds.items():
-        times, cpus = [], []
-        for _ in range(repeats):
-            r0 = resource.getrusage(resource.RUSAGE_CHILDREN)
-            t0 = time.perf_counter()
-            subprocess.run([sys.executable, "-c", code], check=True, capture_output=True)
-            times.append(time.perf_counter() - t0)
-            r1 = resource.getrusage(resource.RUSAGE_CHILDREN)
-            cpus.append(r1.ru_utime + r1.ru_stime - r0.ru_utime - r0.ru_stime)
-        out[name] = min(times)
-        out[f"{name}_cpu"] = min(cpus)
+    code = ("import snakemake.script, snakemake.io; import swarmscale.evaluation.evaluate, "
+            "swarmscale.evaluation.stacked, swarmscale.policy.checkpoint")
+    walls, cpus = [], []
+    for _ in range(repeats):
+        r0 = resource.getrusage(resource.RUSAGE_CHILDREN)
+        t0 = time.perf_counter()
+        subprocess.run([sys.executable, "-c", code], check=True, capture_output=True)
+        walls.append(time.perf_counter() - t0)
+        r1 = resource.getrusage(resource.RUSAGE_CHILDREN)
+        cpus.append(r1.ru_utime + r1.ru_stime - r0.ru_utime - r0.ru_stime)
+    return {"cpu": min(cpus), "wall": min(walls)}
+
+
+def checkpoints(study: StudyConfig, task: str, variant: str, root: Path,
+                policies: Path | None) -> dict[int, Path | None]:
+    """The checkpoint of every main seed of a (task, variant); None for baselines.
+
+    From a results tree when ``policies`` is given, else a fresh network per seed
+    (initialised from the seed, so the seeds' networks differ) saved under ``root``.
+
+    Raises:
+        FileNotFoundError: A checkpoint the results tree lacks (named).
+    """
+    if variant in BASELINES:
+        return dict.fromkeys(study.seeds)
+    out: dict[int, Path | None] = {}
+    for s in study.seeds:
+        if policies is not None:
+            path = policies / f"train/task={task}/variant={variant}/seed={s}/policy.pt"
+            if not path.is_file():
+                raise FileNotFoundError(f"--policies: no checkpoint {path}")
+            out[s] = path
+            continue
+        from swarmscale.policy.checkpoint import save_policy
+        from swarmscale.policy.model import GraphQNetwork
+
+        run = study.run(task, variant, s)
+        torch.manual_seed(s)
+        out[s] = save_policy(root / f"ckpt/{task}/{variant}/seed={s}/policy.pt",
+                             GraphQNetwork(run.model), run, 0, 0.0)
     return out
 
 
-def time_job(study: StudyConfig, task: str, variant: str, n: int, policy: Path | None,
-             root: Path) -> dict[str, float]:
-    """Wall seconds of one in-process evaluation job, by part, and its CPU seconds (``cpu``)."""
-    from swarmscale.evaluation import evaluate as ev
+@contextlib.contextmanager
+def _timed(parts: dict[str, float], targets: Sequence[tuple[Any, str, str]]) -> Iterator[None]:
+    """Wrap ``getattr(obj, attr)`` for each ``(obj, attr, part)`` to add its wall time to a part."""
+    saved = []
+    for obj, attr, part in targets:
+        fn = getattr(obj, attr)
+        saved.append((obj, attr, obj.__dict__[attr]))
 
-    parts: dict[str, float] = {}
-    orig = {name: getattr(ev, name) for name in
-            ("rollout_blocks", "episode_metrics", "write_table", "write_trajectories")}
-
-    def timed(name):
-        def wrapper(*args, **kwargs):
+        def wrapper(*a, _fn=fn, _part=part, **kw):
             t0 = time.perf_counter()
             try:
-                return orig[name](*args, **kwargs)
+                return _fn(*a, **kw)
             finally:
-                parts[name] = parts.get(name, 0.0) + time.perf_counter() - t0
-        return wrapper
+                parts[_part] = parts.get(_part, 0.0) + time.perf_counter() - t0
 
-    for name in orig:
-        setattr(ev, name, timed(name))
+        setattr(obj, attr, classmethod(lambda cls, *a, _w=wrapper, **kw: _w(*a, **kw))
+                if isinstance(obj.__dict__[attr], classmethod) else wrapper)
     try:
-        t0, c0 = time.perf_counter(), time.process_time()
-        out = root / f"{task}-{variant}-{n}"
-        seed = study.seeds[0]
-        ev.evaluate_group(study, task, variant, {(seed, n): ev.job_paths(out)}, {seed: policy},
-                          threads=1)
-        parts["total"] = time.perf_counter() - t0
-        parts["cpu"] = time.process_time() - c0
+        yield
     finally:
-        for name, fn in orig.items():
-            setattr(ev, name, fn)
-    parts["mcap_bytes"] = float((out / "trajectories.mcap").stat().st_size)
+        for obj, attr, original in reversed(saved):
+            setattr(obj, attr, original)
+
+
+def _parts(side: str) -> list[tuple[Any, str, str]]:
+    """What to time of each side: rollout, metrics, Parquet, MCAP (building + writing)."""
+    from swarmscale.bench import eval_reference as ref
+    from swarmscale.evaluation import evaluate as ev
+    from swarmscale.evaluation import trajectories as tr
+
+    if side == "new":
+        return [(ev, "play_size", "rollout"), (ev, "episode_metrics", "metrics"),
+                (ev, "write_table", "parquet"), (tr.Recording, "of", "mcap"),
+                (ev, "write_recording", "mcap")]
+    return [(ref, "rollout_blocks", "rollout"), (ref, "episode_metrics", "metrics"),
+            (ref, "write_table", "parquet"), (ref, "reference_write_trajectories", "mcap")]
+
+
+def job_outputs(root: Path, seeds: Sequence[int], n: int) -> dict[tuple[int, int], tuple]:
+    """The DAG's three file names of every (seed, N) of a job, under ``root``."""
+    from swarmscale.evaluation.evaluate import job_paths
+
+    return {(s, n): job_paths(root / f"seed={s}/n={n}") for s in seeds}
+
+
+def time_job(side: str, study: StudyConfig, task: str, variant: str, n: int,
+             ckpts: dict[int, Path | None], root: Path) -> dict[str, float]:
+    """Run one side's job of every seed at size ``n`` into ``root``; its seconds by part.
+
+    Returns:
+        ``cpu`` (process CPU s), ``wall`` and the wall seconds of ``rollout``,
+        ``metrics``, ``parquet``, ``mcap``.
+    """
+    from swarmscale.bench.eval_reference import reference_evaluate_group
+    from swarmscale.evaluation.evaluate import evaluate_group
+
+    fn: Callable[..., Any] = evaluate_group if side == "new" else reference_evaluate_group
+    outs = job_outputs(root, list(ckpts), n)
+    parts: dict[str, float] = {}
+    with _timed(parts, _parts(side)):
+        t0, c0 = time.perf_counter(), time.process_time()
+        fn(study, task, variant, outs, ckpts, threads=1)
+        parts["cpu"] = time.process_time() - c0
+        parts["wall"] = time.perf_counter() - t0
     return parts
 
 
-def time_group(study: StudyConfig, task: str, variant: str, n: int,
-               ckpts: dict[int, Path | None], root: Path) -> float:
-    """CPU seconds of one (task, variant, N) over every seed in one VMAS batch."""
-    from swarmscale.evaluation.evaluate import evaluate_group
+def compare_outputs(a: Path, b: Path, seeds: Sequence[int], n: int) -> dict[str, int]:
+    """How many of the two jobs' files hold the same values (Parquet) and bytes (MCAP).
 
-    outs = {}
-    for s in ckpts:
-        d = root / f"group-{task}-{variant}-{s}-{n}"
-        d.mkdir(parents=True, exist_ok=True)
-        outs[(s, n)] = (d / "episodes.parquet", d / "positions.parquet", d / "trajectories.mcap")
-    c0 = time.process_time()
-    evaluate_group(study, task, variant, outs, ckpts, threads=1)
-    return time.process_time() - c0
-
-
-def batch_factor(study: StudyConfig, n: int) -> dict[str, float]:
-    """Rollout CPU seconds of one batch of ``episodes`` vs one of ``len(seeds) * episodes``."""
-    from swarmscale.evaluation.evaluate import rollout
-    from swarmscale.policy.baselines import GreedyPolicy
-
-    task = study.task_configs[study.tasks[-1]]
-    e, s = study.evaluate.episodes, len(study.seeds)
-    out = {"n": n, "seeds": s}
-    for key, b in (("small", e), ("big", e * s)):
-        t0 = time.process_time()
-        rollout(GreedyPolicy(task.agent_radius), task, n, list(range(b)), 5)
-        out[key] = time.process_time() - t0
+    Returns:
+        ``files`` compared, ``identical`` files, ``episode_rows`` and
+        ``different_rows`` (episodes whose metric row differs).
+    """
+    out = {"files": 0, "identical": 0, "episode_rows": 0, "different_rows": 0}
+    for pa, pb in zip(job_outputs(a, seeds, n).values(), job_outputs(b, seeds, n).values(),
+                      strict=True):
+        for fa, fb in zip(pa, pb, strict=True):
+            out["files"] += 1
+            if fa.suffix == ".mcap":
+                same = fa.read_bytes() == fb.read_bytes()
+            else:
+                da, db = pd.read_parquet(fa), pd.read_parquet(fb)
+                same = da.equals(db)
+                if fa.name == "episodes.parquet":
+                    out["episode_rows"] += len(da)
+                    rows = (da.fillna(-1.0) != db.fillna(-1.0)).any(axis=1) if da.shape == \
+                        db.shape else pd.Series(True, index=da.index)
+                    out["different_rows"] += int(rows.sum())
+            out["identical"] += int(same)
     return out
 
 
-def project(label, jobs, fits, fixed, episodes_per_job, steps, rate, cores, efficiency,
-            n_main_seeds) -> None:
-    """Print the projected wall time of ``jobs`` in the three job layouts."""
-    compute = 0.0
-    mbytes = 0.0
-    groups = set()
-    for task, variant, seed, n in jobs:
-        kind = variant if variant in BASELINES else "learned"
-        compute += fits[(task, kind)]["time"](n)
-        mbytes += fits[(task, kind)]["mb"](n)
-        groups.add((task, variant, seed))
-    episodes = len(jobs) * episodes_per_job
-    env_steps = episodes * steps
-    per_job = compute + len(jobs) * fixed
-    per_group = compute + len(groups) * fixed
-    print(f"\n{label}: {len(jobs)} evaluation jobs ({len(groups)} (task, variant, seed) "
-          f"groups), {episodes} episodes, {env_steps} env steps, MCAP ~{mbytes / 1e3:.2f} GB")
-    print(f"  in-process compute {compute:.0f} CPU s: {len(jobs) / compute:.2f} jobs/s, "
-          f"{episodes / compute:.0f} episodes/s, {env_steps / compute:.0f} env steps/s per core")
-    print(f"  projected on {cores} cores (efficiency {efficiency:.2f}):")
-    print(f"    one job per (task, variant, seed, N): {per_job / rate / 60:5.1f} min "
-          f"(fixed per-job cost {len(jobs) * fixed / per_job:.0%} of it)")
-    print(f"    one job per (task, variant, seed):    {per_group / rate / 60:5.1f} min")
-    print(f"    compute only:                         {compute / rate / 60:5.1f} min")
-    if all("group" in f for f in fits.values()):
-        per_size = {}
-        for task, variant, seed, n in jobs:
-            kind = variant if variant in BASELINES else "learned"
-            per_size.setdefault((task, variant, n), (kind, set()))[1].add(seed)
-        grouped = 0.0
-        for (task, _, n), (kind, seeds) in per_size.items():
-            # measured with every main seed in the batch; scaled for smaller seed sets
-            grouped += fits[(task, kind)]["group"](n) * len(seeds) / n_main_seeds
-        variants = {(t, v) for t, v, _ in groups}
-        total = grouped + len(variants) * fixed
-        print(f"    one job per (task, variant), all seeds of a size in one VMAS batch "
-              f"(evaluate_group): {total / rate / 60:5.1f} min ({len(variants)} jobs; "
-              f"compute {grouped:.0f} CPU s)")
-
-
-def _fit(ns: Sequence[int], ts: Sequence[float]):
+def _fit(ns: Sequence[int], ts: Sequence[float]) -> Callable[[int], float]:
     deg = min(2, len(ns) - 1)
     coef = np.polyfit(np.asarray(ns, float), np.asarray(ts, float), deg)
     return lambda n: float(np.polyval(coef, n))
 
 
+def peak_rss_of_job(study_paths: Sequence[str], task: str, variant: str, n: int,
+                    ckpts: dict[int, Path | None], root: Path) -> float:
+    """Peak RSS in MB of a fresh interpreter running one new job of every seed at ``n``."""
+    spec = json.dumps({"config": list(study_paths), "task": task, "variant": variant, "n": n,
+                       "ckpts": {str(s): (None if p is None else str(p)) for s, p in
+                                 ckpts.items()}, "root": str(root)})
+    code = ("import json, resource, sys; from swarmscale.bench.eval import _child_job; "
+            "_child_job(json.loads(sys.argv[1])); "
+            "print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)")
+    proc = subprocess.run([sys.executable, "-c", code, spec], check=True, capture_output=True,
+                          text=True)
+    return float(proc.stdout.strip().splitlines()[-1]) / 1024
+
+
+def _child_job(spec: dict[str, Any]) -> None:
+    """Body of :func:`peak_rss_of_job`'s child: one new job, as the DAG's script runs it."""
+    from swarmscale.evaluation.evaluate import evaluate_group
+
+    study = validate_config(load_config(spec["config"]))
+    ckpts = {int(s): p for s, p in spec["ckpts"].items()}
+    outs = job_outputs(Path(spec["root"]), list(ckpts), int(spec["n"]))
+    evaluate_group(study, spec["task"], spec["variant"], outs, ckpts, threads=1)
+
+
+def run(study: StudyConfig, config_paths: Sequence[str], sizes: Sequence[int], rounds: int,
+        policies: Path | None, rss: Callable[..., float] | None = None) -> dict[str, Any]:
+    """Measure both sides on every (task, paper policy, size); see the module docstring.
+
+    ``rss`` measures the peak RSS of one job (default :func:`peak_rss_of_job`, which
+    needs ``config_paths``, the files ``study`` was validated from).
+
+    Returns:
+        ``rows``: one dict per (task, variant, N, side, round) with the
+        :func:`time_job` parts; ``compare``: per (task, variant, N) the
+        :func:`compare_outputs` counts of the first round; ``rss_mb``; ``load``.
+    """
+    torch.set_num_threads(1)
+    variants = [*study.variants, *study.baselines]
+    rows: list[dict[str, Any]] = []
+    compare: dict[tuple[str, str, int], dict[str, int]] = {}
+    load_before = os.getloadavg()[0]
+    with tempfile.TemporaryDirectory() as tmp:
+        root = Path(tmp)
+        ckpts = {(t, v): checkpoints(study, t, v, root, policies)
+                 for t in study.tasks for v in variants}
+        for r in range(rounds):
+            for t in study.tasks:
+                for v in variants:
+                    for i, n in enumerate(sizes):
+                        order = SIDES if (r + i) % 2 == 0 else SIDES[::-1]
+                        for side in order:
+                            out = root / f"r{r}/{side}/{t}/{v}"
+                            parts = time_job(side, study, t, v, n, ckpts[(t, v)], out)
+                            rows.append({"task": t, "variant": v, "n": n, "side": side,
+                                         "round": r, **parts})
+                        if r == 0:
+                            seeds = list(ckpts[(t, v)])
+                            compare[(t, v, n)] = compare_outputs(
+                                root / f"r0/reference/{t}/{v}", root / f"r0/new/{t}/{v}",
+                                seeds, n)
+                        for side in SIDES:  # keep the disk small: each size's files go
+                            _remove(root / f"r{r}/{side}/{t}/{v}")
+        # the largest job: the main variant, every seed, the largest size, per task
+        rss = rss or peak_rss_of_job
+        rss_job = max(rss(config_paths, t, variants[0], max(sizes), ckpts[(t, variants[0])],
+                          root / f"rss/{t}") for t in study.tasks)
+    return {"rows": rows, "compare": compare, "rss_mb": rss_job,
+            "rss_self_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
+            "load": (load_before, os.getloadavg()[0])}
+
+
+def _remove(path: Path) -> None:
+    import shutil
+
+    shutil.rmtree(path, ignore_errors=True)
+
+
+def report(study: StudyConfig, res: dict[str, Any], sizes: Sequence[int], cores: int,
+           efficiency: float, fixed: dict[str, float]) -> dict[str, Any]:
+    """Print the tables and ratios of :func:`run`; return the summary numbers."""
+    df = pd.DataFrame(res["rows"])
+    ev = study.evaluate
+    mean = df.groupby(["task", "variant", "n", "side"])[
+        ["cpu", "wall", "rollout", "metrics", "parquet", "mcap"]].mean().fillna(0.0)
+    print(f"load average before/after: {res['load'][0]:.1f} / {res['load'][1]:.1f} on "
+          f"{os.cpu_count()} CPUs; one torch thread; CPU s of the process, means over "
+          f"{df['round'].nunique()} rounds, sides alternated")
+    print(f"{'task':<20}{'policy':<9}{'N':>4}{'ref cpu':>9}{'new cpu':>9}{'ratio':>7}  "
+          f"{'new: rollout':>12}{'metrics':>8}{'parquet':>8}{'mcap':>6}  {'identical files':>15}")
+    for (t, v, n), cmp in res["compare"].items():
+        a, b = mean.loc[(t, v, n, "reference")], mean.loc[(t, v, n, "new")]
+        print(f"{t:<20}{v:<9}{n:>4}{a.cpu:>9.2f}{b.cpu:>9.2f}{a.cpu / b.cpu:>6.2f}x  "
+              f"{b.rollout:>12.2f}{b.metrics:>8.2f}{b.parquet:>8.2f}{b.mcap:>6.2f}  "
+              f"{cmp['identical']:>6d} of {cmp['files']:<5d}"
+              + (f" ({cmp['different_rows']} of {cmp['episode_rows']} episode rows differ)"
+                 if cmp["different_rows"] else ""))
+    by_side = mean.groupby(level="side")[["cpu", "wall"]].sum()
+    ratio_cpu = by_side.loc["reference", "cpu"] / by_side.loc["new", "cpu"]
+    ratio_wall = by_side.loc["reference", "wall"] / by_side.loc["new", "wall"]
+    per_policy = mean.groupby(level=["variant", "side"])["cpu"].sum().unstack("side")
+    print("per policy, all tasks and sizes measured: " + ", ".join(
+        f"{v} {r.reference / r.new:.2f}x" for v, r in per_policy.iterrows()))
+    print(f"all measured jobs: new is {ratio_cpu:.2f}x faster per CPU second "
+          f"({ratio_wall:.2f}x per wall second) than the job of 31661be")
+
+    steps = {t: study.task_config(t, None).for_evaluation().max_steps for t in study.tasks}
+    files = {side: 0.0 for side in SIDES}
+    env_steps = {side: 0.0 for side in SIDES}
+    agent_steps = {side: 0.0 for side in SIDES}
+    for (t, _v, n, side), row in mean.iterrows():
+        seeds = len(study.seeds)
+        files[side] += row.mcap
+        env_steps[side] += seeds * ev.episodes * (steps[t] + 1)
+        agent_steps[side] += seeds * ev.episodes * (steps[t] + 1) * n
+    mcap_us = {s: 1e6 * files[s] / env_steps[s] for s in SIDES}
+    mcap_agent_us = {s: 1e6 * files[s] / agent_steps[s] for s in SIDES}
+    print(f"MCAP writer (messages built, encoded, logged, compressed), per env step "
+          f"(one step of one episode): reference {mcap_us['reference']:.0f} us, new "
+          f"{mcap_us['new']:.0f} us ({mcap_us['reference'] / mcap_us['new']:.2f}x); per "
+          f"agent-step {mcap_agent_us['reference']:.2f} / {mcap_agent_us['new']:.2f} us "
+          f"(the greedy job writes every seed's file from one recording)")
+
+    all_sizes = sorted(set(ev.n_agents))
+    projected = {side: 0.0 for side in SIDES}
+    jobs = 0
+    for t in study.tasks:
+        for v in [*study.variants, *study.baselines]:
+            jobs += 1
+            for side in SIDES:
+                cpu = [mean.loc[(t, v, n, side)].cpu for n in sizes]
+                f = _fit(sizes, cpu)
+                projected[side] += sum(f(n) for n in all_sizes) + fixed["cpu"]
+    rate = cores * efficiency
+    print(f"projected, the paper's {jobs} evaluation jobs at every N of evaluate.n_agents "
+          f"({len(all_sizes)} sizes; fitted a + b N + c N^2 from N = {list(sizes)}, plus "
+          f"{fixed['cpu']:.1f} CPU s of interpreter and imports per job): reference "
+          f"{projected['reference']:.0f} CPU s, new {projected['new']:.0f} CPU s "
+          f"({projected['reference'] / projected['new']:.2f}x); on {cores} cores at "
+          f"efficiency {efficiency:.2f}: {projected['reference'] / rate / 60:.1f} -> "
+          f"{projected['new'] / rate / 60:.1f} min")
+    print(f"peak RSS: one new job ({study.variants[0]}, {len(study.seeds)} seeds, "
+          f"N = {max(sizes)}, the larger of the tasks) alone in a fresh interpreter "
+          f"{res['rss_mb']:.0f} MB; this "
+          f"process (both sides, every job) {res['rss_self_mb']:.0f} MB")
+    return {"ratio_cpu": ratio_cpu, "ratio_wall": ratio_wall, "projected_cpu": projected,
+            "mcap_us_per_env_step": mcap_us, "rss_mb": res["rss_mb"],
+            "identical_files": sum(c["identical"] for c in res["compare"].values()),
+            "files": sum(c["files"] for c in res["compare"].values())}
+
+
 def command(args: argparse.Namespace) -> int:
-    """``swarmscale bench eval``: measure sample jobs, project every evaluation, print a summary.
+    """``swarmscale bench eval``: time both sides, compare their files, print the ratios.
 
     Args:
         args: The parsed flags of :func:`swarmscale.cli.build_parser`'s ``bench eval``
-            (``config``, ``sizes``, ``cores``, ``no_group``, ``efficiency``).
+            (``config``, ``sizes``, ``rounds``, ``policies``, ``cores``,
+            ``efficiency``, ``json``).
     """
     study = validate_config(load_config(args.config))
-    sizes_all = sorted(set(study.evaluate.n_agents))
-    sizes = args.sizes or sorted({sizes_all[0], sizes_all[len(sizes_all) // 2], sizes_all[-1]})
-    torch.set_num_threads(1)
-    load_before = os.getloadavg()
-    overhead = fixed_overhead()
-    kinds = ["learned", *study.baselines]
-    fits: dict[tuple[str, str], dict[str, object]] = {}
-    rows = []
-    group_rows = []
-    with tempfile.TemporaryDirectory() as tmp:
-        root = Path(tmp)
-        from swarmscale.policy.checkpoint import save_policy
-        from swarmscale.policy.model import GraphQNetwork
-
-        for task in study.tasks:
-            seed_ckpts = {}
-            for s in study.seeds:  # one random-init checkpoint per seed (same weights)
-                run = study.run(task, study.variants[0], s)
-                torch.manual_seed(0)
-                seed_ckpts[s] = save_policy(root / task / f"policy-{s}.pt",
-                                            GraphQNetwork(run.model), run, 0, 0.0)
-            ckpt = seed_ckpts[study.seeds[0]]
-            for kind in kinds:
-                variant = study.variants[0] if kind == "learned" else kind
-                times, mb = [], []
-                for n in sizes:
-                    p = time_job(study, task, variant, n, ckpt if kind == "learned" else None,
-                                 root)
-                    times.append(p["cpu"])
-                    mb.append(p["mcap_bytes"] / 1e6)
-                    rows.append((task, kind, n, p))
-                fits[(task, kind)] = {"time": _fit(sizes, times), "mb": _fit(sizes, mb)}
-                if not args.no_group:
-                    ckpts = {s: (seed_ckpts[s] if kind == "learned" else None)
-                             for s in study.seeds}
-                    gt = [time_group(study, task, variant, n, ckpts, root) for n in sizes]
-                    fits[(task, kind)]["group"] = _fit(sizes, gt)
-                    group_rows.append((task, kind, gt))
-
-    for task, kind, gt in group_rows:
-        per = ", ".join(f"N={n}: {t:.2f} CPU s" for n, t in zip(sizes, gt, strict=True))
-        print(f"{task:<20}{kind:<9} all {len(study.seeds)} seeds in one batch "
-              f"(evaluate_group): {per}")
-    batch = batch_factor(study, sizes[len(sizes) // 2])
-    ev = study.evaluate
-    steps = max(study.task_configs[t].max_steps for t in study.tasks)
-    load = os.getloadavg()
-    print(f"load average before/after: {load_before[0]:.1f} / {load[0]:.1f} on "
-          f"{os.cpu_count()} CPUs (timings are inflated when it exceeds the cores in use)")
-    print(f"fixed per-job cost (fresh interpreter, CPU s / wall s): python "
-          f"{overhead['python_cpu']:.2f} / {overhead['python']:.2f}, + swarmscale imports "
-          f"{overhead['imports_cpu']:.2f} / {overhead['imports']:.2f}, + snakemake "
-          f"{overhead['snakemake_cpu']:.2f} / {overhead['snakemake']:.2f}")
-    print("projections use CPU seconds (what an unloaded core delivers); the parts are wall")
-    print(f"{'task':<20}{'policy':<9}{'N':>4}{'cpu s':>7}{'wall s':>8}{'rollout':>9}"
-          f"{'metrics':>9}{'parquet':>9}{'mcap':>8}{'MB':>7}")
-    for task, kind, n, p in rows:
-        print(f"{task:<20}{kind:<9}{n:>4}{p['cpu']:>7.2f}{p['total']:>8.2f}"
-              f"{p.get('rollout_blocks', 0):>9.2f}"
-              f"{p.get('episode_metrics', 0):>9.3f}{p.get('write_table', 0):>9.3f}"
-              f"{p.get('write_trajectories', 0):>8.2f}{p['mcap_bytes'] / 1e6:>7.2f}")
-
-    print(f"\none VMAS batch of {batch['seeds']} x {ev.episodes} episodes (greedy, "
-          f"N={batch['n']}): {batch['big']:.2f} s vs {batch['seeds']} x {batch['small']:.2f} s "
-          f"-> {batch['seeds'] * batch['small'] / batch['big']:.1f}x faster rollouts")
-    paper = [j for j in study.eval_jobs() if j[1] in study.variants or j[1] in BASELINES]
-    for label, jobs in (("paper (main variants + baselines)", paper),
-                        ("whole DAG (ablations included)", study.eval_jobs())):
-        project(label, jobs, fits, overhead["snakemake_cpu"], ev.episodes, steps,
-                args.cores * args.efficiency, args.cores, args.efficiency, len(study.seeds))
+    all_sizes = sorted(set(study.evaluate.n_agents))
+    sizes = sorted(set(args.sizes or [all_sizes[0], all_sizes[len(all_sizes) // 2],
+                                      all_sizes[-1]]))
+    bad = [n for n in sizes if n < 2]
+    if bad:
+        args.bench_parser.error(f"--sizes: a swarm needs at least 2 agents, got {bad}")
+    if args.rounds < 1:
+        args.bench_parser.error(f"--rounds: must be >= 1, got {args.rounds}")
+    policies = Path(args.policies) if args.policies else None
+    if policies is not None and not policies.is_dir():
+        args.bench_parser.error(f"--policies: {policies} is not a directory")
+    fixed = fixed_overhead()
+    res = run(study, args.config, sizes, args.rounds, policies)
+    summary = report(study, res, sizes, args.cores, args.efficiency, fixed)
+    if args.json:
+        print(json.dumps(summary, indent=2, default=float))
     return 0
