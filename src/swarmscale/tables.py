@@ -131,8 +131,9 @@ _RUN_IDENTITY = [
            "Policy variant: a key of `variants` (dgql = the paper policy) or a baseline "
            "(random, greedy)."),
     _field("seed", pa.int64(), "-",
-           "Training seed of the policy (baselines: the main seed whose job this is; it seeds "
-           "the random baseline)."),
+           "Training seed of the policy (baselines: the main seed whose files the row is in; it "
+           "seeds the random baseline; greedy is played once and its rows repeat under every "
+           "main seed)."),
     _field("k", pa.int64(), "neighbours",
            "Neighbours per agent in the k-NN communication graph (baselines: the default "
            "model's k, unused)."),
