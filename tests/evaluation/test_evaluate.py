@@ -230,10 +230,10 @@ def test_greedy_is_played_once_per_size_and_written_for_every_seed(study, tmp_pa
     from swarmscale.evaluation import evaluate
 
     played = []
-    real = evaluate.rollout_blocks
-    monkeypatch.setattr(evaluate, "rollout_blocks",
-                        lambda policies, *a, **kw: played.append(len(policies))
-                        or real(policies, *a, **kw))
+    real = evaluate.rollout_players
+    monkeypatch.setattr(evaluate, "rollout_players",
+                        lambda players, *a, **kw: played.append(sum(p.blocks for p in players))
+                        or real(players, *a, **kw))
     outs = {(s, n): job_paths(tmp_path / f"{s}-{n}") for s in (0, 4, 7) for n in (3, 5)}
     frames = evaluate_group(study, "go_to_position", "greedy", outs, dict.fromkeys((0, 4, 7)))
     assert played == [1, 1]  # one block of E episodes per size, not one per seed
@@ -246,6 +246,50 @@ def test_greedy_is_played_once_per_size_and_written_for_every_seed(study, tmp_pa
         pd.testing.assert_frame_equal(pos[0].drop(columns="seed"), pos[1].drop(columns="seed"))
         meta = [read_mcap_metadata(outs[(s, n)][2]) for s in (0, 7)]
         assert (meta[0]["seed"], meta[1]["seed"]) == (0, 7)
+
+
+def test_variants_of_a_task_share_one_batch_and_write_what_each_alone_writes(
+        study, tmp_path, monkeypatch):
+    """evaluate_task: dgql, greedy and random of a task in one VMAS batch per size."""
+    from swarmscale.evaluation import evaluate
+    from swarmscale.evaluation.evaluate import evaluate_task
+
+    batches = []
+    real = evaluate.rollout_players
+    monkeypatch.setattr(evaluate, "rollout_players",
+                        lambda players, *a, **kw: batches.append(
+                            [(type(p.policy).__name__, p.blocks) for p in players])
+                        or real(players, *a, **kw))
+    ckpts = checkpoints(study, tmp_path)
+    variants = {"dgql": ckpts, "greedy": dict.fromkeys(ckpts), "random": dict.fromkeys(ckpts)}
+    outs = {(v, s, n): job_paths(tmp_path / "task" / v / f"{s}-{n}")
+            for v in variants for s in ckpts for n in (3, 5)}
+    evaluate_task(study, "obstacle_avoidance", outs,
+                  {(v, s): p for v, paths in variants.items() for s, p in paths.items()})
+    # one batch per size: the three seeds' networks in one forward, greedy once, random per seed
+    assert batches == [[("StackedPolicy", 3), ("GreedyPolicy", 1), ("RandomPolicy", 1),
+                        ("RandomPolicy", 1), ("RandomPolicy", 1)]] * 2
+    monkeypatch.setattr(evaluate, "rollout_players", real)
+    for v, paths in variants.items():
+        alone = {(s, n): job_paths(tmp_path / "alone" / v / f"{s}-{n}")
+                 for s in ckpts for n in (3, 5)}
+        evaluate_group(study, "obstacle_avoidance", v, alone, paths)
+        for (s, n), files in alone.items():
+            for mine, theirs in zip(outs[(v, s, n)], files, strict=True):
+                assert mine.read_bytes() == theirs.read_bytes() if mine.suffix == ".mcap" else \
+                    pd.read_parquet(mine).equals(pd.read_parquet(theirs)), (v, s, n, mine.name)
+
+
+def test_evaluate_task_validates_every_variant_before_any_work(study, tmp_path):
+    from swarmscale.evaluation.evaluate import evaluate_task
+
+    outs = {(v, 0, 3): job_paths(tmp_path / v) for v in ("greedy", "dgql")}
+    with pytest.raises(ValueError, match=r"no entry for \(variant, seed\) \[\('greedy', 0\)\]"):
+        evaluate_task(study, "obstacle_avoidance", outs, {("dgql", 0): tmp_path / "x.pt"})
+    with pytest.raises(CheckpointError, match="missing.pt"):
+        evaluate_task(study, "obstacle_avoidance", outs,
+                      {("greedy", 0): None, ("dgql", 0): tmp_path / "missing.pt"})
+    assert list(tmp_path.iterdir()) == []
 
 
 def test_random_baseline_is_played_per_seed(study, tmp_path):

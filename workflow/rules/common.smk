@@ -101,31 +101,53 @@ def policy_input(wildcards):
     return f"{train_dir(wildcards.task, wildcards.variant, wildcards.seed)}/policy.pt"
 
 
-def eval_group_jobs(seeds):
-    """The (seed, N) pairs one grouped evaluation job covers, in output order."""
-    return [(s, n) for s in seeds for n in STUDY.evaluate.n_agents]
+MAIN_EVAL_VARIANTS = [*STUDY.variants, *STUDY.baselines]  # evaluated together, per task
 
 
-def eval_group_outputs(name, seeds):
-    """The file `name` of every (seed, N) of a (task, variant) evaluation job."""
-    return [f"{eval_dir('{task}', '{variant}', s, n)}/{name}" for s, n in eval_group_jobs(seeds)]
+def eval_task_jobs(variants, seeds):
+    """The (variant, seed, N) triples one evaluation job covers, in output order."""
+    return [(v, s, n) for v in variants for s in seeds for n in STUDY.evaluate.n_agents]
 
 
-def eval_group_policies(wildcards, seeds):
-    """The checkpoints of a (task, variant) evaluation job, in seed order; none for baselines."""
-    if is_baseline(wildcards.variant):
-        return []
-    return [f"{train_dir(wildcards.task, wildcards.variant, s)}/policy.pt" for s in seeds]
+def eval_task_outputs(name, variants, seeds):
+    """The file `name` of every (variant, seed, N) of an evaluation job of task {task}."""
+    return [f"{eval_dir('{task}', v, s, n)}/{name}" for v, s, n in eval_task_jobs(variants, seeds)]
+
+
+def main_eval_jobs(wildcards):
+    """The (variant, seed, N) of a task's main evaluation job: main variants and baselines."""
+    return eval_task_jobs(MAIN_EVAL_VARIANTS, STUDY.seeds)
+
+
+def ablation_eval_jobs(wildcards):
+    """The (variant, seed, N) of an ablation variant's evaluation job (ablations.seeds)."""
+    return eval_task_jobs([wildcards.variant], STUDY.ablation_seeds)
+
+
+def eval_policy_keys(variants, seeds):
+    """The (variant, seed) of every checkpoint an evaluation job reads, in input order."""
+    return [(v, s) for v in variants if not is_baseline(v) for s in seeds]
+
+
+def main_policy_keys(wildcards):
+    """The (variant, seed) of the main evaluation job's checkpoints (learned main variants)."""
+    return eval_policy_keys(MAIN_EVAL_VARIANTS, STUDY.seeds)
+
+
+def ablation_policy_keys(wildcards):
+    """The (variant, seed) of an ablation variant's checkpoints."""
+    return eval_policy_keys([wildcards.variant], STUDY.ablation_seeds)
 
 
 def main_policies(wildcards):
-    """Checkpoints of a main variant's evaluation job (study.seeds)."""
-    return eval_group_policies(wildcards, STUDY.seeds)
+    """Checkpoints of a task's main evaluation job (every learned main variant, study.seeds)."""
+    return [f"{train_dir(wildcards.task, v, s)}/policy.pt" for v, s in main_policy_keys(wildcards)]
 
 
 def ablation_policies(wildcards):
     """Checkpoints of an ablation variant's evaluation job (ablations.seeds)."""
-    return eval_group_policies(wildcards, STUDY.ablation_seeds)
+    return [f"{train_dir(wildcards.task, v, s)}/policy.pt"
+            for v, s in ablation_policy_keys(wildcards)]
 
 
 def variant_pattern(names):

@@ -1,35 +1,39 @@
-"""Evaluation throughput: today's evaluation job against the job of 31661be, in one run.
+"""Evaluation throughput: today's evaluation jobs against the jobs of 31661be, in one run.
 
 ``swarmscale bench eval [--config config/config.yaml ...] [--sizes 10 20 30]
 [--rounds 2] [--policies RESULTS_DIR]``
 
-For every task of the config and every policy the paper evaluates (the main
-variants with all ``study.seeds``, and each baseline), the evaluation job of
-a sample of swarm sizes is run twice over, in one process with one torch
-thread, alternating which side goes first:
+For every task of the config, the evaluation the paper runs (its main
+variants with all ``study.seeds``, and each baseline) is run at a sample of
+swarm sizes twice over, in one process with one torch thread, alternating
+which side goes first:
 
-* **new**: :func:`swarmscale.evaluation.evaluate.evaluate_group`, the DAG's job
-  (seed-stacked forward, greedy played once, MCAP messages encoded once and
-  logged as bytes);
-* **reference**: :func:`swarmscale.bench.eval_reference.reference_evaluate_group`,
-  the job as it was at commit 31661be (one decentralised forward per seed,
-  greedy played per seed, MCAP objects logged on typed channels).
+* **new**: :func:`swarmscale.evaluation.evaluate.evaluate_task`, the DAG's
+  ``evaluate_main`` job of the task (every policy of a size in one VMAS batch,
+  the seeds' networks in one stacked forward, greedy played once, MCAP
+  messages encoded once and logged as bytes);
+* **reference**: :func:`swarmscale.bench.eval_reference.reference_evaluate_group`
+  once per (task, variant), the jobs as they were at commit 31661be (one VMAS
+  batch per variant, one decentralised forward per seed, greedy played per
+  seed, MCAP objects logged on typed channels).
 
-Both write the per-(seed, N) files of a real job into a temporary directory;
-the files of the two sides are then compared value by value (Parquet) and
-byte by byte (MCAP), and the count of identical files is printed: the ratio
-is only honest where the work is the same. Each side's time is split into
-its parts (rollout, metrics, Parquet, MCAP), and the MCAP writer's cost is
-printed per env step (one step of one episode) and per agent-step.
+Both write the per-(variant, seed, N) files of real jobs into a temporary
+directory; the files of the two sides are then compared value by value
+(Parquet) and byte by byte (MCAP), and the count of identical files (and of
+differing episode rows) is printed: a ratio means something only next to
+what the two sides computed. Each side's time is split into its parts
+(rollout, metrics, Parquet, MCAP), and the MCAP writer's cost is printed per
+env step (one step of one episode) and per agent-step.
 
-Printed: per (task, policy, N) the process CPU seconds of both sides and their
-ratio; per (task, policy) and in all the CPU-second ratio (and the wall-second
-ratio beside it: on a shared machine CPU time is what compares); a projection
-of the paper's whole evaluation (every size of ``evaluate.n_agents``, fitted
-as ``a + b N + c N^2`` per side from the sampled sizes, plus the fixed cost of
-a job's interpreter and imports, measured in fresh interpreters) on
-``--cores`` cores; the load average before and after; and the peak RSS of
-one real job of the largest policy at the largest size, run alone in a
+Printed: per (task, N) the process CPU seconds of both sides and their ratio;
+the ratio over everything measured, per CPU second (and per wall second: on a
+shared machine CPU time is what compares); a projection of the paper's whole
+evaluation (every size of ``evaluate.n_agents``, fitted as ``a + b N + c N^2``
+per side and task from the sampled sizes, plus the fixed cost of a job's
+interpreter and imports, measured in fresh interpreters: once per task for
+the new jobs, once per (task, variant) for the reference) on ``--cores``
+cores; the load average before and after; and the peak RSS of the largest
+new job (the task's main evaluation at the largest size), run alone in a
 child process, next to this process's own (an upper bound).
 
 Checkpoints: ``--policies RESULTS_DIR`` reads the trained ``policy.pt`` of every
@@ -148,51 +152,62 @@ def _parts(side: str) -> list[tuple[Any, str, str]]:
     from swarmscale.evaluation import trajectories as tr
 
     if side == "new":
-        return [(ev, "play_size", "rollout"), (ev, "episode_metrics", "metrics"),
+        return [(ev, "rollout_players", "rollout"), (ev, "episode_metrics", "metrics"),
                 (ev, "write_table", "parquet"), (tr.Recording, "of", "mcap"),
                 (ev, "write_recording", "mcap")]
     return [(ref, "rollout_blocks", "rollout"), (ref, "episode_metrics", "metrics"),
             (ref, "write_table", "parquet"), (ref, "reference_write_trajectories", "mcap")]
 
 
-def job_outputs(root: Path, seeds: Sequence[int], n: int) -> dict[tuple[int, int], tuple]:
-    """The DAG's three file names of every (seed, N) of a job, under ``root``."""
+def job_outputs(root: Path, ckpts: dict[str, dict[int, Path | None]], n: int
+                ) -> dict[tuple[str, int, int], tuple]:
+    """The DAG's three file names of every (variant, seed, N), under ``root``."""
     from swarmscale.evaluation.evaluate import job_paths
 
-    return {(s, n): job_paths(root / f"seed={s}/n={n}") for s in seeds}
+    return {(v, s, n): job_paths(root / f"variant={v}/seed={s}/n={n}")
+            for v, seeds in ckpts.items() for s in seeds}
 
 
-def time_job(side: str, study: StudyConfig, task: str, variant: str, n: int,
-             ckpts: dict[int, Path | None], root: Path) -> dict[str, float]:
-    """Run one side's job of every seed at size ``n`` into ``root``; its seconds by part.
+def time_job(side: str, study: StudyConfig, task: str, n: int,
+             ckpts: dict[str, dict[int, Path | None]], root: Path) -> dict[str, float]:
+    """Run one side's evaluation of every (variant, seed) of ``ckpts`` at size ``n`` into ``root``.
+
+    ``new`` is one :func:`~swarmscale.evaluation.evaluate.evaluate_task` job; the
+    reference one job per variant, as at 31661be.
 
     Returns:
         ``cpu`` (process CPU s), ``wall`` and the wall seconds of ``rollout``,
         ``metrics``, ``parquet``, ``mcap``.
     """
     from swarmscale.bench.eval_reference import reference_evaluate_group
-    from swarmscale.evaluation.evaluate import evaluate_group
+    from swarmscale.evaluation.evaluate import evaluate_task
 
-    fn: Callable[..., Any] = evaluate_group if side == "new" else reference_evaluate_group
-    outs = job_outputs(root, list(ckpts), n)
+    outs = job_outputs(root, ckpts, n)
     parts: dict[str, float] = {}
     with _timed(parts, _parts(side)):
         t0, c0 = time.perf_counter(), time.process_time()
-        fn(study, task, variant, outs, ckpts, threads=1)
+        if side == "new":
+            evaluate_task(study, task, outs, {(v, s): p for v, seeds in ckpts.items()
+                                              for s, p in seeds.items()}, threads=1)
+        else:
+            for v, seeds in ckpts.items():
+                reference_evaluate_group(
+                    study, task, v, {(s, n): outs[(v, s, n)] for s in seeds}, seeds, threads=1)
         parts["cpu"] = time.process_time() - c0
         parts["wall"] = time.perf_counter() - t0
     return parts
 
 
-def compare_outputs(a: Path, b: Path, seeds: Sequence[int], n: int) -> dict[str, int]:
-    """How many of the two jobs' files hold the same values (Parquet) and bytes (MCAP).
+def compare_outputs(a: Path, b: Path, ckpts: dict[str, dict[int, Path | None]], n: int
+                    ) -> dict[str, int]:
+    """How many of the two sides' files hold the same values (Parquet) and bytes (MCAP).
 
     Returns:
         ``files`` compared, ``identical`` files, ``episode_rows`` and
         ``different_rows`` (episodes whose metric row differs).
     """
     out = {"files": 0, "identical": 0, "episode_rows": 0, "different_rows": 0}
-    for pa, pb in zip(job_outputs(a, seeds, n).values(), job_outputs(b, seeds, n).values(),
+    for pa, pb in zip(job_outputs(a, ckpts, n).values(), job_outputs(b, ckpts, n).values(),
                       strict=True):
         for fa, fb in zip(pa, pb, strict=True):
             out["files"] += 1
@@ -216,12 +231,12 @@ def _fit(ns: Sequence[int], ts: Sequence[float]) -> Callable[[int], float]:
     return lambda n: float(np.polyval(coef, n))
 
 
-def peak_rss_of_job(study_paths: Sequence[str], task: str, variant: str, n: int,
-                    ckpts: dict[int, Path | None], root: Path) -> float:
-    """Peak RSS in MB of a fresh interpreter running one new job of every seed at ``n``."""
-    spec = json.dumps({"config": list(study_paths), "task": task, "variant": variant, "n": n,
-                       "ckpts": {str(s): (None if p is None else str(p)) for s, p in
-                                 ckpts.items()}, "root": str(root)})
+def peak_rss_of_job(config_paths: Sequence[str], task: str, n: int,
+                    ckpts: dict[str, dict[int, Path | None]], root: Path) -> float:
+    """Peak RSS in MB of a fresh interpreter running one new job (every policy of ``ckpts``)."""
+    spec = json.dumps({"config": list(config_paths), "task": task, "n": n, "root": str(root),
+                       "ckpts": {v: {str(s): (None if p is None else str(p))
+                                     for s, p in seeds.items()} for v, seeds in ckpts.items()}})
     code = ("import json, resource, sys; from swarmscale.bench.eval import _child_job; "
             "_child_job(json.loads(sys.argv[1])); "
             "print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)")
@@ -232,56 +247,51 @@ def peak_rss_of_job(study_paths: Sequence[str], task: str, variant: str, n: int,
 
 def _child_job(spec: dict[str, Any]) -> None:
     """Body of :func:`peak_rss_of_job`'s child: one new job, as the DAG's script runs it."""
-    from swarmscale.evaluation.evaluate import evaluate_group
+    from swarmscale.evaluation.evaluate import evaluate_task
 
     study = validate_config(load_config(spec["config"]))
-    ckpts = {int(s): p for s, p in spec["ckpts"].items()}
-    outs = job_outputs(Path(spec["root"]), list(ckpts), int(spec["n"]))
-    evaluate_group(study, spec["task"], spec["variant"], outs, ckpts, threads=1)
+    ckpts = {v: {int(s): p for s, p in seeds.items()} for v, seeds in spec["ckpts"].items()}
+    outs = job_outputs(Path(spec["root"]), ckpts, int(spec["n"]))
+    evaluate_task(study, spec["task"], outs,
+                  {(v, s): p for v, seeds in ckpts.items() for s, p in seeds.items()}, threads=1)
 
 
 def run(study: StudyConfig, config_paths: Sequence[str], sizes: Sequence[int], rounds: int,
         policies: Path | None, rss: Callable[..., float] | None = None) -> dict[str, Any]:
-    """Measure both sides on every (task, paper policy, size); see the module docstring.
+    """Measure both sides on every (task, size); see the module docstring.
 
     ``rss`` measures the peak RSS of one job (default :func:`peak_rss_of_job`, which
     needs ``config_paths``, the files ``study`` was validated from).
 
     Returns:
-        ``rows``: one dict per (task, variant, N, side, round) with the
-        :func:`time_job` parts; ``compare``: per (task, variant, N) the
-        :func:`compare_outputs` counts of the first round; ``rss_mb``; ``load``.
+        ``rows``: one dict per (task, N, side, round) with the :func:`time_job`
+        parts; ``compare``: per (task, N) the :func:`compare_outputs` counts of
+        the first round; ``rss_mb``, ``rss_self_mb``; ``load`` (before, after).
     """
     torch.set_num_threads(1)
     variants = [*study.variants, *study.baselines]
     rows: list[dict[str, Any]] = []
-    compare: dict[tuple[str, str, int], dict[str, int]] = {}
+    compare: dict[tuple[str, int], dict[str, int]] = {}
     load_before = os.getloadavg()[0]
     with tempfile.TemporaryDirectory() as tmp:
         root = Path(tmp)
-        ckpts = {(t, v): checkpoints(study, t, v, root, policies)
-                 for t in study.tasks for v in variants}
+        ckpts = {t: {v: checkpoints(study, t, v, root, policies) for v in variants}
+                 for t in study.tasks}
         for r in range(rounds):
             for t in study.tasks:
-                for v in variants:
-                    for i, n in enumerate(sizes):
-                        order = SIDES if (r + i) % 2 == 0 else SIDES[::-1]
-                        for side in order:
-                            out = root / f"r{r}/{side}/{t}/{v}"
-                            parts = time_job(side, study, t, v, n, ckpts[(t, v)], out)
-                            rows.append({"task": t, "variant": v, "n": n, "side": side,
-                                         "round": r, **parts})
-                        if r == 0:
-                            seeds = list(ckpts[(t, v)])
-                            compare[(t, v, n)] = compare_outputs(
-                                root / f"r0/reference/{t}/{v}", root / f"r0/new/{t}/{v}",
-                                seeds, n)
-                        for side in SIDES:  # keep the disk small: each size's files go
-                            _remove(root / f"r{r}/{side}/{t}/{v}")
-        # the largest job: the main variant, every seed, the largest size, per task
+                for i, n in enumerate(sizes):
+                    order = SIDES if (r + i) % 2 == 0 else SIDES[::-1]
+                    for side in order:
+                        parts = time_job(side, study, t, n, ckpts[t], root / f"r{r}/{side}/{t}")
+                        rows.append({"task": t, "n": n, "side": side, "round": r, **parts})
+                    if r == 0:
+                        compare[(t, n)] = compare_outputs(
+                            root / f"r0/reference/{t}", root / f"r0/new/{t}", ckpts[t], n)
+                    for side in SIDES:  # keep the disk small: each size's files go
+                        _remove(root / f"r{r}/{side}/{t}")
         rss = rss or peak_rss_of_job
-        rss_job = max(rss(config_paths, t, variants[0], max(sizes), ckpts[(t, variants[0])],
-                          root / f"rss/{t}") for t in study.tasks)
+        rss_job = max(rss(config_paths, t, max(sizes), ckpts[t], root / f"rss/{t}")
+                      for t in study.tasks)
     return {"rows": rows, "compare": compare, "rss_mb": rss_job,
             "rss_self_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
             "load": (load_before, os.getloadavg()[0])}
@@ -298,72 +308,67 @@ def report(study: StudyConfig, res: dict[str, Any], sizes: Sequence[int], cores:
     """Print the tables and ratios of :func:`run`; return the summary numbers."""
     df = pd.DataFrame(res["rows"])
     ev = study.evaluate
-    mean = df.groupby(["task", "variant", "n", "side"])[
+    variants = [*study.variants, *study.baselines]
+    mean = df.groupby(["task", "n", "side"])[
         ["cpu", "wall", "rollout", "metrics", "parquet", "mcap"]].mean().fillna(0.0)
     print(f"load average before/after: {res['load'][0]:.1f} / {res['load'][1]:.1f} on "
           f"{os.cpu_count()} CPUs; one torch thread; CPU s of the process, means over "
-          f"{df['round'].nunique()} rounds, sides alternated")
-    print(f"{'task':<20}{'policy':<9}{'N':>4}{'ref cpu':>9}{'new cpu':>9}{'ratio':>7}  "
-          f"{'new: rollout':>12}{'metrics':>8}{'parquet':>8}{'mcap':>6}  {'identical files':>15}")
-    for (t, v, n), cmp in res["compare"].items():
-        a, b = mean.loc[(t, v, n, "reference")], mean.loc[(t, v, n, "new")]
-        print(f"{t:<20}{v:<9}{n:>4}{a.cpu:>9.2f}{b.cpu:>9.2f}{a.cpu / b.cpu:>6.2f}x  "
-              f"{b.rollout:>12.2f}{b.metrics:>8.2f}{b.parquet:>8.2f}{b.mcap:>6.2f}  "
-              f"{cmp['identical']:>6d} of {cmp['files']:<5d}"
+          f"{df['round'].nunique()} rounds, sides alternated; policies {variants} x "
+          f"{len(study.seeds)} seeds x {ev.episodes} episodes per N")
+    print(f"{'task':<20}{'N':>4}{'ref cpu':>9}{'new cpu':>9}{'ratio':>7}   wall s by part "
+          f"(ref / new): {'rollout':>13}{'metrics':>12}{'parquet':>12}{'mcap':>12}   "
+          f"identical files")
+    for (t, n), cmp in res["compare"].items():
+        a, b = mean.loc[(t, n, "reference")], mean.loc[(t, n, "new")]
+        parts = "".join(f"{f'{a[k]:.2f} / {b[k]:.2f}':>12} " for k in
+                        ("rollout", "metrics", "parquet", "mcap"))
+        print(f"{t:<20}{n:>4}{a.cpu:>9.2f}{b.cpu:>9.2f}{a.cpu / b.cpu:>6.2f}x   "
+              f"{'':>25}{parts}  {cmp['identical']} of {cmp['files']}"
               + (f" ({cmp['different_rows']} of {cmp['episode_rows']} episode rows differ)"
                  if cmp["different_rows"] else ""))
     by_side = mean.groupby(level="side")[["cpu", "wall"]].sum()
     ratio_cpu = by_side.loc["reference", "cpu"] / by_side.loc["new", "cpu"]
     ratio_wall = by_side.loc["reference", "wall"] / by_side.loc["new", "wall"]
-    per_policy = mean.groupby(level=["variant", "side"])["cpu"].sum().unstack("side")
-    print("per policy, all tasks and sizes measured: " + ", ".join(
-        f"{v} {r.reference / r.new:.2f}x" for v, r in per_policy.iterrows()))
-    print(f"all measured jobs: new is {ratio_cpu:.2f}x faster per CPU second "
-          f"({ratio_wall:.2f}x per wall second) than the job of 31661be")
+    print(f"everything measured: new is {ratio_cpu:.2f}x faster per CPU second "
+          f"({ratio_wall:.2f}x per wall second) than the jobs of 31661be")
 
     steps = {t: study.task_config(t, None).for_evaluation().max_steps for t in study.tasks}
-    files = {side: 0.0 for side in SIDES}
-    env_steps = {side: 0.0 for side in SIDES}
-    agent_steps = {side: 0.0 for side in SIDES}
-    for (t, _v, n, side), row in mean.iterrows():
-        seeds = len(study.seeds)
-        files[side] += row.mcap
-        env_steps[side] += seeds * ev.episodes * (steps[t] + 1)
-        agent_steps[side] += seeds * ev.episodes * (steps[t] + 1) * n
-    mcap_us = {s: 1e6 * files[s] / env_steps[s] for s in SIDES}
-    mcap_agent_us = {s: 1e6 * files[s] / agent_steps[s] for s in SIDES}
-    print(f"MCAP writer (messages built, encoded, logged, compressed), per env step "
-          f"(one step of one episode): reference {mcap_us['reference']:.0f} us, new "
-          f"{mcap_us['new']:.0f} us ({mcap_us['reference'] / mcap_us['new']:.2f}x); per "
-          f"agent-step {mcap_agent_us['reference']:.2f} / {mcap_agent_us['new']:.2f} us "
-          f"(the greedy job writes every seed's file from one recording)")
+    per_n = len(study.seeds) * len(variants) * ev.episodes  # episodes written per (task, N)
+    mcap = mean.groupby(level="side")["mcap"].sum()
+    env_steps = sum(per_n * (steps[t] + 1) for t, _n, _ in mean.index) / len(SIDES)
+    agent_steps = sum(per_n * (steps[t] + 1) * n for t, n, _ in mean.index) / len(SIDES)
+    us = {s_: 1e6 * mcap[s_] / env_steps for s_ in SIDES}
+    us_agent = {s_: 1e6 * mcap[s_] / agent_steps for s_ in SIDES}
+    print(f"MCAP writer (messages built, encoded, logged, compressed), per env step written "
+          f"(one step of one episode of one file): reference {us['reference']:.0f} us, new "
+          f"{us['new']:.0f} us ({us['reference'] / us['new']:.2f}x); per agent-step "
+          f"{us_agent['reference']:.2f} / {us_agent['new']:.2f} us (wall time; the greedy "
+          f"files of all seeds come from one recording)")
 
     all_sizes = sorted(set(ev.n_agents))
     projected = {side: 0.0 for side in SIDES}
-    jobs = 0
     for t in study.tasks:
-        for v in [*study.variants, *study.baselines]:
-            jobs += 1
-            for side in SIDES:
-                cpu = [mean.loc[(t, v, n, side)].cpu for n in sizes]
-                f = _fit(sizes, cpu)
-                projected[side] += sum(f(n) for n in all_sizes) + fixed["cpu"]
+        for side in SIDES:
+            f = _fit(sizes, [mean.loc[(t, n, side)].cpu for n in sizes])
+            jobs = 1 if side == "new" else len(variants)
+            projected[side] += sum(f(n) for n in all_sizes) + jobs * fixed["cpu"]
     rate = cores * efficiency
-    print(f"projected, the paper's {jobs} evaluation jobs at every N of evaluate.n_agents "
+    print(f"projected, the paper's evaluation at every N of evaluate.n_agents "
           f"({len(all_sizes)} sizes; fitted a + b N + c N^2 from N = {list(sizes)}, plus "
-          f"{fixed['cpu']:.1f} CPU s of interpreter and imports per job): reference "
-          f"{projected['reference']:.0f} CPU s, new {projected['new']:.0f} CPU s "
+          f"{fixed['cpu']:.1f} CPU s of interpreter and imports per job: "
+          f"{len(study.tasks)} new jobs, {len(study.tasks) * len(variants)} reference jobs): "
+          f"reference {projected['reference']:.0f} CPU s, new {projected['new']:.0f} CPU s "
           f"({projected['reference'] / projected['new']:.2f}x); on {cores} cores at "
           f"efficiency {efficiency:.2f}: {projected['reference'] / rate / 60:.1f} -> "
           f"{projected['new'] / rate / 60:.1f} min")
-    print(f"peak RSS: one new job ({study.variants[0]}, {len(study.seeds)} seeds, "
-          f"N = {max(sizes)}, the larger of the tasks) alone in a fresh interpreter "
-          f"{res['rss_mb']:.0f} MB; this "
-          f"process (both sides, every job) {res['rss_self_mb']:.0f} MB")
+    print(f"peak RSS: the largest new job (a task's main evaluation, N = {max(sizes)}) alone "
+          f"in a fresh interpreter {res['rss_mb']:.0f} MB; this process (both sides, every "
+          f"job) {res['rss_self_mb']:.0f} MB")
     return {"ratio_cpu": ratio_cpu, "ratio_wall": ratio_wall, "projected_cpu": projected,
-            "mcap_us_per_env_step": mcap_us, "rss_mb": res["rss_mb"],
+            "mcap_us_per_env_step": us, "rss_mb": res["rss_mb"],
             "identical_files": sum(c["identical"] for c in res["compare"].values()),
-            "files": sum(c["files"] for c in res["compare"].values())}
+            "files": sum(c["files"] for c in res["compare"].values()),
+            "different_rows": sum(c["different_rows"] for c in res["compare"].values())}
 
 
 def command(args: argparse.Namespace) -> int:

@@ -3,15 +3,17 @@
 :func:`reference_evaluate_group` is :func:`swarmscale.evaluation.evaluate.evaluate_group`
 as it stood before the seed-stacked evaluation, kept so that one benchmark run
 can time both on the same machine (the way ``bench train`` keeps a reference
-loop). It differs from today's job in exactly three places, each the thing
+loop). It differs from today's job in exactly four places, each the thing
 the new job changed:
 
 1. every seed's network acts on its own block of the VMAS batch through
    :class:`~swarmscale.policy.execute.DecentralisedPolicy` (per-agent ego
    graphs through the PyG layers), one call per seed and step
-   (:func:`~swarmscale.evaluation.evaluate.rollout_blocks`);
-2. the greedy baseline is played once per seed (8 identical plays);
-3. each MCAP file is written by logging the SDK's message objects on its
+   (:func:`rollout_blocks`, a copy of that version's);
+2. one job, and one VMAS batch per size, per (task, variant): the learned
+   policy, the random and the greedy baseline are three jobs;
+3. the greedy baseline is played once per seed (8 identical plays);
+4. each MCAP file is written by logging the SDK's message objects on its
    typed channels (``SceneUpdateChannel``, ``PosesInFrameChannel``), which
    converts every object once more inside ``log``; the messages are built per
    (seed, N), also where two files hold the same episodes.
@@ -43,7 +45,6 @@ from swarmscale.evaluation.evaluate import (
     episodes_frame,
     positions_frame,
     resolve_policy,
-    rollout_blocks,
 )
 from swarmscale.evaluation.metrics import episode_metrics
 from swarmscale.evaluation.trajectories import (
@@ -56,6 +57,7 @@ from swarmscale.evaluation.trajectories import (
     scene_messages,
 )
 from swarmscale.policy.baselines import make_baseline
+from swarmscale.sim.env import ForceSwarmEnv
 from swarmscale.tables import (
     EVAL_SCHEMA,
     POSITIONS_SCHEMA,
@@ -65,7 +67,29 @@ from swarmscale.tables import (
     write_table,
 )
 
-__all__ = ["reference_evaluate_group", "reference_write_trajectories"]
+__all__ = ["reference_evaluate_group", "reference_write_trajectories", "rollout_blocks"]
+
+
+@torch.no_grad()
+def rollout_blocks(policies, task, n_agents: int, seeds: list[int]):
+    """One VMAS batch per (task, variant, N), one ``act`` call per seed's block and step.
+
+    Shapes:
+        output: positions (T + 1, P * E, N, 2), rewards (T, P * E, N); block j = rows j*E..
+    """
+    e = len(seeds)
+    env = ForceSwarmEnv(task, n_agents, num_envs=e * len(policies))
+    obs = env.reset(list(seeds) * len(policies))
+    positions = [env.positions().clone()]
+    rewards = []
+    for _ in range(task.max_steps):
+        actions = torch.cat(
+            [p.act(obs[j * e:(j + 1) * e], k) for j, (p, k) in enumerate(policies)]
+        )
+        obs, reward = env.step(actions)
+        positions.append(env.positions().clone())
+        rewards.append(reward.clone())
+    return torch.stack(positions), torch.stack(rewards)
 
 
 def reference_write_trajectories(path: str | Path, positions: np.ndarray, scene: Scene, *,

@@ -21,12 +21,14 @@ states (the comparison over N is paired). The centre is stored in every row
 (``start_x``, ``start_y``). Start states do not depend on the task name
 either, only on the task's spawn distribution.
 
-:func:`evaluate_group` is the one entry point: it evaluates several seeds
-and sizes of one variant in one process (one (seed, N) is the special case
-``swarmscale evaluate`` runs, with :func:`job_paths`). The per-job imports and
-checkpoint loads are paid once, and VMAS, whose step cost is nearly flat in
-the batch size, plays all seeds of a size in one batch. How a size is
-played depends on the policies (:func:`play_size`):
+:func:`evaluate_task` is the one entry point: it evaluates several variants,
+seeds and sizes of one task in one process (:func:`evaluate_group` is one
+variant; one (seed, N) is the special case ``swarmscale evaluate`` runs, with
+:func:`job_paths`). The per-job imports and checkpoint loads are paid once,
+and every size is ONE VMAS batch of all the variants (that share an
+evaluation task) and all their seeds (:func:`rollout_players`): VMAS's step
+cost is mostly Python work per pair of entities, nearly flat in the batch
+size. Within the batch (:func:`plan_players`):
 
 * learned networks of one architecture act in one seed-stacked forward
   (:class:`swarmscale.evaluation.stacked.StackedPolicy`); a seed's episodes
@@ -37,10 +39,10 @@ played depends on the policies (:func:`play_size`):
   the seed in their identity columns (the table keeps one row per seed, as
   before; docs/METRICS.md);
 * any other policy (the random baseline, whose generator is seeded per seed;
-  the authors' test graph) acts block by block (:func:`rollout_blocks`).
+  the authors' test graph) acts on its own block.
 
-The three files of every (seed, N) are written from that play; the MCAP
-messages are encoded once per distinct play
+The three files of every (variant, seed, N) are written from that play; the
+MCAP messages are encoded once per block played
 (:class:`swarmscale.evaluation.trajectories.Recording`).
 
 Inputs are validated before any compute (swarm size, task, variant,
@@ -126,81 +128,103 @@ def rollout(
     return torch.stack(positions), torch.stack(rewards)
 
 
-@torch.no_grad()
-def rollout_blocks(
-    policies: Sequence[tuple[Policy, int]], task: TaskConfig, n_agents: int, seeds: list[int],
-) -> tuple[Tensor, Tensor]:
-    """Episodes of several policies in ONE VMAS batch: block ``j`` is policy ``j``.
+@dataclasses.dataclass(frozen=True)
+class Player:
+    """A policy acting on ``blocks`` consecutive blocks of a shared VMAS batch.
 
-    Every policy plays the same ``seeds``; policy ``j`` acts on (and only
-    sees) environments ``j * E .. (j + 1) * E - 1``. VMAS's cost per step is
-    mostly per-agent Python overhead, nearly flat in the batch size, so this
-    is cheaper than one batch per policy, with the same values (environments
-    do not interact). The world is stepped by
-    :class:`~swarmscale.sim.env.ForceSwarmEnv`, bit-identical to
-    :class:`SwarmEnv` and cheaper per step.
+    A block is one copy of the E evaluation episodes. A per-seed policy plays
+    one block; a :class:`~swarmscale.evaluation.stacked.StackedPolicy` of S
+    seeds plays S blocks in one call.
+    """
+
+    policy: Policy
+    """Anything with ``act(obs, k)`` over its ``blocks * E`` environments."""
+    k: int
+    """Neighbours per agent, passed to the policy."""
+    blocks: int = 1
+    """Blocks of E environments the policy acts on, in order."""
+
+
+@torch.no_grad()
+def rollout_players(
+    players: Sequence[Player], task: TaskConfig, n_agents: int, seeds: list[int],
+) -> tuple[Tensor, Tensor]:
+    """Episodes of several players in ONE VMAS batch, each on its own consecutive blocks.
+
+    Every block plays the same ``seeds``; a player acts on (and only sees) its
+    blocks' environments. VMAS's cost per step is largely Python work per
+    pair of entities, nearly flat in the batch size, so this is cheaper than
+    one batch per player, with the same values (environments do not
+    interact). The world is stepped by :class:`~swarmscale.sim.env.ForceSwarmEnv`,
+    bit-identical to :class:`SwarmEnv` and cheaper per step.
 
     Args:
-        policies: ``(policy, k)`` per block.
+        players: The players, in block order.
         task: The task.
         n_agents: Swarm size N.
-        seeds: The E start-state seeds every policy plays.
+        seeds: The E start-state seeds every block plays.
 
     Shapes:
-        output: positions (T + 1, P * E, N, 2), rewards (T, P * E, N); block j = rows j*E..
+        output: positions (T + 1, P * E, N, 2), rewards (T, P * E, N) with P the
+        total blocks; block j = rows j*E..(j + 1)*E - 1
     """
     e = len(seeds)
-    env = ForceSwarmEnv(task, n_agents, num_envs=e * len(policies))
-    obs = env.reset(list(seeds) * len(policies))
+    total = sum(pl.blocks for pl in players)
+    env = ForceSwarmEnv(task, n_agents, num_envs=e * total)
+    obs = env.reset(list(seeds) * total)
+    bounds = np.cumsum([0] + [pl.blocks * e for pl in players]).tolist()
     positions = [env.positions().clone()]
     rewards = []
     for _ in range(task.max_steps):
-        actions = torch.cat(
-            [p.act(obs[j * e:(j + 1) * e], k) for j, (p, k) in enumerate(policies)]
-        )
+        actions = torch.cat([pl.policy.act(obs[a:b], pl.k)
+                             for pl, a, b in zip(players, bounds, bounds[1:], strict=False)])
         obs, reward = env.step(actions)
         positions.append(env.positions().clone())
         rewards.append(reward.clone())
     return torch.stack(positions), torch.stack(rewards)
 
 
-def play_size(
-    variant: str, policies: Sequence[tuple[Policy, int]], seeds_in_block: Sequence[int],
-    task: TaskConfig, n_agents: int, seeds: list[int],
-) -> tuple[Tensor, Tensor, list[int]]:
-    """Play the episodes of every seed's policy at one size, sharing what can be shared.
+def rollout_blocks(
+    policies: Sequence[tuple[Policy, int]], task: TaskConfig, n_agents: int, seeds: list[int],
+) -> tuple[Tensor, Tensor]:
+    """Episodes of several policies in ONE VMAS batch: block ``j`` is policy ``j``.
 
-    Args:
-        variant: The variant (a deterministic baseline is played once for all seeds).
-        policies: ``(policy, k)`` per training seed, in block order.
-        seeds_in_block: The training seed of each entry of ``policies`` (for the log).
-        task: The task in its evaluation form.
-        n_agents: Swarm size N.
-        seeds: The E start-state seeds every policy plays.
-
-    Returns:
-        positions, rewards and, per entry of ``policies``, the block of the
-        output that holds its episodes (rows ``block * E .. (block + 1) * E - 1``).
+    :func:`rollout_players` with one block per ``(policy, k)``.
 
     Shapes:
-        output: positions (T + 1, P * E, N, 2), rewards (T, P * E, N), P distinct plays
+        output: positions (T + 1, P * E, N, 2), rewards (T, P * E, N); block j = rows j*E..
+    """
+    return rollout_players([Player(p, k) for p, k in policies], task, n_agents, seeds)
+
+
+def plan_players(variant: str, policies: Sequence[tuple[Policy, int]]
+                 ) -> tuple[list[Player], list[int]]:
+    """How the per-seed policies of one variant play a size, sharing what they can.
+
+    * a deterministic baseline (:data:`~swarmscale.policy.baselines.DETERMINISTIC_BASELINES`)
+      plays one block for all its seeds;
+    * learned networks that :meth:`~swarmscale.evaluation.stacked.StackedPolicy.of`
+      can stack act in one forward over all their blocks;
+    * anything else (the random baseline, the authors' test graph) plays one
+      block per seed.
+
+    Args:
+        variant: The variant.
+        policies: ``(policy, k)`` per training seed, in seed order.
+
+    Returns:
+        The players, and per entry of ``policies`` the index of the block (among
+        these players' blocks) that holds its episodes.
     """
     if variant in DETERMINISTIC_BASELINES:
-        log.info("%s is deterministic: one play of N=%d for seeds %s", variant, n_agents,
-                 list(seeds_in_block))
-        positions, rewards = rollout_blocks(policies[:1], task, n_agents, seeds)
-        return positions, rewards, [0] * len(policies)
+        return [Player(*policies[0])], [0] * len(policies)
     from swarmscale.evaluation.stacked import StackedPolicy
 
     ks = {k for _, k in policies}
     stacked = StackedPolicy.of([p for p, _ in policies]) if len(ks) == 1 else None
     if stacked is None:
-        positions, rewards = rollout_blocks(policies, task, n_agents, seeds)
-    else:
-        env = ForceSwarmEnv(task, n_agents, num_envs=len(seeds) * len(policies))
-        positions, rewards = rollout(stacked, task, n_agents, list(seeds) * len(policies),
-                                     ks.pop(), env=env)
-    return positions, rewards, list(range(len(policies)))
+        return [Player(p, k) for p, k in policies], list(range(len(policies)))
+    return [Player(stacked, ks.pop(), len(policies))], list(range(len(policies)))
 
 
 def resolve_policy(
@@ -327,6 +351,108 @@ def _write_outputs(
         )
 
 
+def evaluate_task(
+    study: StudyConfig,
+    task: str,
+    outputs: Mapping[tuple[str, int, int], Sequence[str | Path]],
+    policy_paths: Mapping[tuple[str, int], str | Path | None],
+    threads: int | None = 1,
+) -> dict[tuple[str, int, int], pd.DataFrame]:
+    """Evaluate several variants and seeds of one task at several sizes, in one process.
+
+    Writes the three files of every (variant, seed, N). Per size, every
+    variant whose evaluation task is the same (baselines and variants without
+    task overrides share the study's) plays in ONE VMAS batch
+    (:func:`rollout_players`): the seeds of a learned variant act in one
+    seed-stacked forward, a deterministic baseline plays one block for all its
+    seeds (:func:`plan_players`). The values are those of one job per
+    (variant, seed): environments do not interact.
+
+    Args:
+        study: The validated study config.
+        task: Task name.
+        outputs: (variant, seed, N) -> (episodes.parquet, positions.parquet,
+            trajectories.mcap).
+        policy_paths: (variant, seed) -> checkpoint of a learned variant (None or
+            empty for baselines).
+        threads: Torch intra-op threads (None: leave as is).
+
+    Returns:
+        (variant, seed, N) -> its episodes table (as written).
+
+    Raises:
+        ValueError, ConfigError, CheckpointError: On bad inputs, before any
+            compute and before anything is written.
+    """
+    outs = {(str(v), int(s), int(n)): [Path(p) for p in paths]
+            for (v, s, n), paths in outputs.items()}
+    _check_sizes(sorted({n for _, _, n in outs}))
+    every = [p for paths in outs.values() for p in paths]
+    if any(len(paths) != 3 for paths in outs.values()) or len(set(every)) != len(every):
+        raise ValueError("outputs: need three distinct paths per (variant, seed, N)")
+    pairs = sorted({(v, s) for v, s, _ in outs})
+    missing = [pair for pair in pairs if pair not in policy_paths]
+    if missing:
+        raise ValueError(f"policy_paths: no entry for (variant, seed) {missing}")
+    ev: EvalConfig = study.evaluate
+    sizes = sorted({n for _, _, n in outs})
+    seeds = episode_seeds(ev.seed, ev.episodes)
+    resolved = {(v, s): resolve_policy(study, task, v, s, policy_paths[(v, s)]) for v, s in pairs}
+    # each variant's task as the study defines it (its task overrides, e.g. another obstacle
+    # radius, included) in its evaluation form (eval_max_steps); a checkpoint trained under
+    # another task config is flagged by resolve_policy's config_hash warning
+    variants = list(dict.fromkeys(v for v, _ in pairs))
+    task_cfgs = {v: study.task_config(task, v).for_evaluation() for v in variants}
+    worlds: dict[TaskConfig, list[str]] = {}  # variants that can share a VMAS batch
+    for v in variants:
+        worlds.setdefault(task_cfgs[v], []).append(v)
+    if threads is not None:
+        torch.set_num_threads(int(threads))
+    results = {}
+    for n in sizes:
+        for task_cfg, group in worlds.items():
+            results.update(_evaluate_size(study, task_cfg, n, seeds, group, resolved, outs))
+    return results
+
+
+def _evaluate_size(study, task_cfg, n, seeds, variants, resolved, outs):
+    """Play one size of several variants in one VMAS batch and write their files."""
+    ev, e = study.evaluate, study.evaluate.episodes
+    players: list[Player] = []
+    where: dict[tuple[str, int], int] = {}  # (variant, seed) -> its block in the batch
+    for v in variants:
+        block = [s for (v2, s) in resolved if v2 == v and (v, s, n) in outs]
+        if not block:
+            continue
+        log.info("evaluating %s/%s seeds=%s at N=%d: %d episodes each", task_cfg.name, v, block,
+                 n, e)
+        # learned policies are stateless; a baseline starts afresh in every job (its
+        # generator from the job's seed), exactly as in a one-size job
+        policies = [(make_baseline(v, resolved[(v, s)][1].task, s) if v in BASELINES
+                     else resolved[(v, s)][0], resolved[(v, s)][1].model.k) for s in block]
+        plan, index = plan_players(v, policies)
+        offset = sum(pl.blocks for pl in players)
+        players += plan
+        where.update({(v, s): offset + i for s, i in zip(block, index, strict=True)})
+    positions, rewards = rollout_players(players, task_cfg, n, seeds)
+    scene = Scene.of(task_cfg, ev.goal_radius)
+    results = {}
+    for b in sorted(set(where.values())):  # metrics and MCAP messages once per block played
+        rows = slice(b * e, (b + 1) * e)
+        metrics = episode_metrics(positions[:, rows], rewards[:, rows], task_cfg, ev)
+        pos = positions[:, rows].contiguous()
+        recording = Recording.of(pos.numpy(), scene)
+        for (v, s), at in where.items():
+            if at != b:
+                continue
+            _, run, extra = resolved[(v, s)]
+            episodes = episodes_frame(run, task_cfg, n, seeds, metrics)
+            _write_outputs(run, task_cfg, ev, n, seeds, pos, episodes, extra, outs[(v, s, n)],
+                           recording)
+            results[(v, s, n)] = episodes
+    return results
+
+
 def evaluate_group(
     study: StudyConfig,
     task: str,
@@ -335,12 +461,7 @@ def evaluate_group(
     policy_paths: Mapping[int, str | Path | None],
     threads: int | None = 1,
 ) -> dict[tuple[int, int], pd.DataFrame]:
-    """Evaluate the policies of several seeds of one variant at several sizes, in one process.
-
-    Writes the three files of every (seed, N); pays the imports and checkpoint
-    loads once and plays all seeds of a size in one VMAS batch (:func:`play_size`:
-    one seed-stacked forward for learned networks, one play for all seeds of a
-    deterministic baseline), with the same values as one job per seed.
+    """Evaluate the seeds of one variant at several sizes: :func:`evaluate_task` for one variant.
 
     Args:
         study: The validated study config.
@@ -357,57 +478,13 @@ def evaluate_group(
         ValueError, ConfigError, CheckpointError: On bad inputs, before any
             compute and before anything is written.
     """
-    keys = [(int(s), int(n)) for s, n in outputs]
-    _check_sizes(sorted({n for _, n in keys}))
-    outs = {(int(s), int(n)): [Path(p) for p in paths] for (s, n), paths in outputs.items()}
-    every = [p for paths in outs.values() for p in paths]
-    if any(len(paths) != 3 for paths in outs.values()) or len(set(every)) != len(every):
-        raise ValueError("outputs: need three distinct paths per (seed, N)")
-    missing = sorted({s for s, _ in keys} - {int(s) for s in policy_paths})
+    missing = sorted({int(s) for s, _ in outputs} - {int(s) for s in policy_paths})
     if missing:
         raise ValueError(f"policy_paths: no entry for seed(s) {missing}")
-    ev: EvalConfig = study.evaluate
-    sizes = sorted({n for _, n in keys})
-    seeds = {n: episode_seeds(ev.seed, ev.episodes) for n in sizes}
-    resolved = {
-        s: resolve_policy(study, task, variant, s, policy_paths[s])
-        for s in sorted({s for s, _ in keys})
-    }
-    # the variant's task as the study defines it (its task overrides, e.g. another obstacle
-    # radius, included) in its evaluation form (eval_max_steps); a checkpoint trained under
-    # another task config is flagged by resolve_policy's config_hash warning
-    task_cfg = study.task_config(task, variant).for_evaluation()
-    if threads is not None:
-        torch.set_num_threads(int(threads))
-    scene = Scene.of(task_cfg, ev.goal_radius)
-    results = {}
-    e = ev.episodes
-    for n in sizes:
-        block = [s for s in sorted(resolved) if (s, n) in outs]
-        log.info("evaluating %s/%s seeds=%s at N=%d: %d episodes each", task, variant, block,
-                 n, e)
-        # learned policies are stateless; a baseline starts afresh in every job (its
-        # generator from the job's seed), exactly as in a one-size job
-        policies = [
-            (make_baseline(variant, resolved[s][1].task, s) if variant in BASELINES
-             else resolved[s][0], resolved[s][1].model.k)
-            for s in block
-        ]
-        positions, rewards, where = play_size(variant, policies, block, task_cfg, n, seeds[n])
-        played: dict[int, tuple[Tensor, dict[str, Tensor], Recording]] = {}
-        for j, s in enumerate(block):
-            if where[j] not in played:  # metrics and MCAP messages once per distinct play
-                rows = slice(where[j] * e, (where[j] + 1) * e)
-                metrics = episode_metrics(positions[:, rows], rewards[:, rows], task_cfg, ev)
-                pos = positions[:, rows].contiguous()
-                played[where[j]] = pos, metrics, Recording.of(pos.numpy(), scene)
-            pos, metrics, recording = played[where[j]]
-            _, run, extra = resolved[s]
-            episodes = episodes_frame(run, task_cfg, n, seeds[n], metrics)
-            _write_outputs(run, task_cfg, ev, n, seeds[n], pos, episodes, extra,
-                           outs[(s, n)], recording)
-            results[(s, n)] = episodes
-    return results
+    out = evaluate_task(
+        study, task, {(variant, int(s), int(n)): paths for (s, n), paths in outputs.items()},
+        {(variant, int(s)): p for s, p in policy_paths.items()}, threads=threads)
+    return {(s, n): df for (_, s, n), df in out.items()}
 
 
 def job_paths(out_dir: str | Path) -> tuple[Path, Path, Path]:

@@ -108,7 +108,7 @@ DETERMINISTIC_BASELINES: tuple[str, ...] = ("greedy",)
 
 Every seed of such a baseline plays the same episodes, so an evaluation job
 plays it once per (task, N, episode) and writes that play under every seed
-(:func:`swarmscale.evaluation.evaluate.play_size`). The random baseline is not
+(:func:`swarmscale.evaluation.evaluate.plan_players`). The random baseline is not
 one: its generator is seeded with the job's seed.
 """
 

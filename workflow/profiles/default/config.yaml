@@ -34,10 +34,10 @@ set-resources:
     runtime: 60
     mem_mb: 1500
   evaluate_main: &evaluate_job
-    # One (task, variant): every seed x every N.
+    # One task: every main variant and baseline x seed x N (one VMAS batch per N).
     runtime: 60
     mem_mb: 2000
-  evaluate_ablation: *evaluate_job
+  evaluate_ablation: *evaluate_job  # one ablation variant of a task: every seed x N
   aggregate_train: &aggregate_job
     runtime: 15
     mem_mb: 2000

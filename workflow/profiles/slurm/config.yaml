@@ -74,7 +74,8 @@ set-resources:
     runtime: 60
     mem_mb: 1500
   evaluate_main: &evaluate_job
-    # One (task, variant): every seed x every N (8 x 17 batches of 32 episodes).
+    # One task: every main variant and baseline x seed x N (17 VMAS batches; the paper:
+    # 8 + 8 + 1 blocks of 32 episodes each). evaluate_ablation: one variant, every seed x N.
     runtime: 60
     mem_mb: 2000
     # gres: "gpu:1"
