@@ -29,7 +29,8 @@ def test_reference_jobs_and_the_new_job_write_the_same_files(study, tmp_path):
                                        tmp_path / side) for side in bench_eval.SIDES}
     for p in parts.values():
         assert p["cpu"] > 0 and p["wall"] > 0
-        assert {"rollout", "metrics", "parquet", "mcap"} <= set(p)
+        assert {"rollout", "act", "vmas", "metrics", "parquet", "mcap"} <= set(p)
+        assert p["act"] + p["vmas"] <= p["rollout"] <= p["wall"]
     same = bench_eval.compare_outputs(tmp_path / "reference", tmp_path / "new", ckpts, 5)
     assert same == {"files": 27, "identical": 27, "episode_rows": 27, "different_rows": 0}
 

@@ -145,18 +145,31 @@ def _timed(parts: dict[str, float], targets: Sequence[tuple[Any, str, str]]) -> 
             setattr(obj, attr, original)
 
 
+PARTS = ("rollout", "act", "vmas", "metrics", "parquet", "mcap")
+"""The parts of a job's wall time: the rollout (of which the policies' ``act`` and the
+VMAS steps), the metrics, the Parquet files and the MCAP files (messages built and
+written)."""
+
+
 def _parts(side: str) -> list[tuple[Any, str, str]]:
-    """What to time of each side: rollout, metrics, Parquet, MCAP (building + writing)."""
+    """What to time of each side (:data:`PARTS`)."""
     from swarmscale.bench import eval_reference as ref
     from swarmscale.evaluation import evaluate as ev
+    from swarmscale.evaluation import stacked
     from swarmscale.evaluation import trajectories as tr
+    from swarmscale.policy import baselines, execute
+    from swarmscale.sim.env import ForceSwarmEnv
 
+    common = [(baselines.RandomPolicy, "act", "act"), (baselines.GreedyPolicy, "act", "act"),
+              (ForceSwarmEnv, "step", "vmas")]
     if side == "new":
-        return [(ev, "rollout_players", "rollout"), (ev, "episode_metrics", "metrics"),
-                (ev, "write_table", "parquet"), (tr.Recording, "of", "mcap"),
-                (ev, "write_recording", "mcap")]
-    return [(ref, "rollout_blocks", "rollout"), (ref, "episode_metrics", "metrics"),
-            (ref, "write_table", "parquet"), (ref, "reference_write_trajectories", "mcap")]
+        return [(ev, "rollout_players", "rollout"), (stacked.StackedPolicy, "act", "act"),
+                (execute.DecentralisedPolicy, "act", "act"), *common,
+                (ev, "episode_metrics", "metrics"), (ev, "write_table", "parquet"),
+                (tr.Recording, "of", "mcap"), (ev, "write_recording", "mcap")]
+    return [(ref, "rollout_blocks", "rollout"), (execute.DecentralisedPolicy, "act", "act"),
+            *common, (ref, "episode_metrics", "metrics"), (ref, "write_table", "parquet"),
+            (ref, "reference_write_trajectories", "mcap")]
 
 
 def job_outputs(root: Path, ckpts: dict[str, dict[int, Path | None]], n: int
@@ -309,21 +322,19 @@ def report(study: StudyConfig, res: dict[str, Any], sizes: Sequence[int], cores:
     df = pd.DataFrame(res["rows"])
     ev = study.evaluate
     variants = [*study.variants, *study.baselines]
-    mean = df.groupby(["task", "n", "side"])[
-        ["cpu", "wall", "rollout", "metrics", "parquet", "mcap"]].mean().fillna(0.0)
+    mean = df.reindex(columns=[*df.columns, *[c for c in PARTS if c not in df]]).groupby(
+        ["task", "n", "side"])[["cpu", "wall", *PARTS]].mean().fillna(0.0)
     print(f"load average before/after: {res['load'][0]:.1f} / {res['load'][1]:.1f} on "
           f"{os.cpu_count()} CPUs; one torch thread; CPU s of the process, means over "
           f"{df['round'].nunique()} rounds, sides alternated; policies {variants} x "
           f"{len(study.seeds)} seeds x {ev.episodes} episodes per N")
-    print(f"{'task':<20}{'N':>4}{'ref cpu':>9}{'new cpu':>9}{'ratio':>7}   wall s by part "
-          f"(ref / new): {'rollout':>13}{'metrics':>12}{'parquet':>12}{'mcap':>12}   "
-          f"identical files")
+    print(f"{'task':<20}{'N':>4}{'ref cpu':>9}{'new cpu':>9}{'ratio':>7}   wall s by part, "
+          f"ref / new: " + "".join(f"{k:>13}" for k in PARTS) + "   identical files")
     for (t, n), cmp in res["compare"].items():
         a, b = mean.loc[(t, n, "reference")], mean.loc[(t, n, "new")]
-        parts = "".join(f"{f'{a[k]:.2f} / {b[k]:.2f}':>12} " for k in
-                        ("rollout", "metrics", "parquet", "mcap"))
+        parts = "".join(f"{f'{a[k]:.2f} / {b[k]:.2f}':>13}" for k in PARTS)
         print(f"{t:<20}{n:>4}{a.cpu:>9.2f}{b.cpu:>9.2f}{a.cpu / b.cpu:>6.2f}x   "
-              f"{'':>25}{parts}  {cmp['identical']} of {cmp['files']}"
+              f"{'':>21}{parts}   {cmp['identical']} of {cmp['files']}"
               + (f" ({cmp['different_rows']} of {cmp['episode_rows']} episode rows differ)"
                  if cmp["different_rows"] else ""))
     by_side = mean.groupby(level="side")[["cpu", "wall"]].sum()
