@@ -21,8 +21,9 @@ Both write the per-(variant, seed, N) files of real jobs into a temporary
 directory; the files of the two sides are then compared value by value
 (Parquet) and byte by byte (MCAP), and the count of identical files (and of
 differing episode rows) is printed: a ratio means something only next to
-what the two sides computed. Each side's time is split into its parts
-(rollout, metrics, Parquet, MCAP), and the MCAP writer's cost is printed per
+what the two sides computed. Each side's CPU time is split into its parts
+(:data:`PARTS`: the rollout, of which the policies' ``act`` and the VMAS
+steps, the metrics, Parquet, MCAP), and the MCAP writer's cost is printed per
 env step (one step of one episode) and per agent-step.
 
 Printed: per (task, N) the process CPU seconds of both sides and their ratio;
@@ -123,18 +124,22 @@ def checkpoints(study: StudyConfig, task: str, variant: str, root: Path,
 
 @contextlib.contextmanager
 def _timed(parts: dict[str, float], targets: Sequence[tuple[Any, str, str]]) -> Iterator[None]:
-    """Wrap ``getattr(obj, attr)`` for each ``(obj, attr, part)`` to add its wall time to a part."""
+    """Wrap ``getattr(obj, attr)`` for each ``(obj, attr, part)`` to add its CPU time to a part.
+
+    Process CPU time: a job runs on one thread, so a part's CPU time is what it
+    costs, whatever else shares the machine (its wall time is not).
+    """
     saved = []
     for obj, attr, part in targets:
         fn = getattr(obj, attr)
         saved.append((obj, attr, obj.__dict__[attr]))
 
         def wrapper(*a, _fn=fn, _part=part, **kw):
-            t0 = time.perf_counter()
+            t0 = time.process_time()
             try:
                 return _fn(*a, **kw)
             finally:
-                parts[_part] = parts.get(_part, 0.0) + time.perf_counter() - t0
+                parts[_part] = parts.get(_part, 0.0) + time.process_time() - t0
 
         setattr(obj, attr, classmethod(lambda cls, *a, _w=wrapper, **kw: _w(*a, **kw))
                 if isinstance(obj.__dict__[attr], classmethod) else wrapper)
@@ -146,7 +151,7 @@ def _timed(parts: dict[str, float], targets: Sequence[tuple[Any, str, str]]) -> 
 
 
 PARTS = ("rollout", "act", "vmas", "metrics", "parquet", "mcap")
-"""The parts of a job's wall time: the rollout (of which the policies' ``act`` and the
+"""The parts of a job's CPU time: the rollout (of which the policies' ``act`` and the
 VMAS steps), the metrics, the Parquet files and the MCAP files (messages built and
 written)."""
 
@@ -189,8 +194,7 @@ def time_job(side: str, study: StudyConfig, task: str, n: int,
     reference one job per variant, as at 31661be.
 
     Returns:
-        ``cpu`` (process CPU s), ``wall`` and the wall seconds of ``rollout``,
-        ``metrics``, ``parquet``, ``mcap``.
+        ``cpu`` (process CPU s), ``wall`` and the CPU seconds of each of :data:`PARTS`.
     """
     from swarmscale.bench.eval_reference import reference_evaluate_group
     from swarmscale.evaluation.evaluate import evaluate_task
@@ -328,13 +332,13 @@ def report(study: StudyConfig, res: dict[str, Any], sizes: Sequence[int], cores:
           f"{os.cpu_count()} CPUs; one torch thread; CPU s of the process, means over "
           f"{df['round'].nunique()} rounds, sides alternated; policies {variants} x "
           f"{len(study.seeds)} seeds x {ev.episodes} episodes per N")
-    print(f"{'task':<20}{'N':>4}{'ref cpu':>9}{'new cpu':>9}{'ratio':>7}   wall s by part, "
-          f"ref / new: " + "".join(f"{k:>13}" for k in PARTS) + "   identical files")
+    print(f"{'task':<20}{'N':>4}{'ref cpu':>9}{'new cpu':>9}{'ratio':>7}   CPU s by part, "
+          f"ref / new:" + "".join(f"{k:>16}" for k in PARTS) + "   identical files")
     for (t, n), cmp in res["compare"].items():
         a, b = mean.loc[(t, n, "reference")], mean.loc[(t, n, "new")]
-        parts = "".join(f"{f'{a[k]:.2f} / {b[k]:.2f}':>13}" for k in PARTS)
+        parts = "".join(f"{f'{a[k]:.2f} / {b[k]:.2f}':>16}" for k in PARTS)
         print(f"{t:<20}{n:>4}{a.cpu:>9.2f}{b.cpu:>9.2f}{a.cpu / b.cpu:>6.2f}x   "
-              f"{'':>21}{parts}   {cmp['identical']} of {cmp['files']}"
+              f"{'':>19}{parts}   {cmp['identical']} of {cmp['files']}"
               + (f" ({cmp['different_rows']} of {cmp['episode_rows']} episode rows differ)"
                  if cmp["different_rows"] else ""))
     by_side = mean.groupby(level="side")[["cpu", "wall"]].sum()
@@ -353,7 +357,7 @@ def report(study: StudyConfig, res: dict[str, Any], sizes: Sequence[int], cores:
     print(f"MCAP writer (messages built, encoded, logged, compressed), per env step written "
           f"(one step of one episode of one file): reference {us['reference']:.0f} us, new "
           f"{us['new']:.0f} us ({us['reference'] / us['new']:.2f}x); per agent-step "
-          f"{us_agent['reference']:.2f} / {us_agent['new']:.2f} us (wall time; the greedy "
+          f"{us_agent['reference']:.2f} / {us_agent['new']:.2f} us (CPU time; the greedy "
           f"files of all seeds come from one recording)")
 
     all_sizes = sorted(set(ev.n_agents))
