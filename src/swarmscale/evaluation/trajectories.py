@@ -223,7 +223,9 @@ def scene_messages(
         for t in range(steps + 1):
             ns = episode_time_ns(e, t, steps, scene.dt)
             stamp = _stamp(ns)
-            poses = [_pose(x, y) for x, y in zip(xs[t], ys[t], strict=True)]
+            # the SDK objects are most of a file's cost: built inline, not through _pose
+            poses = [Pose(position=Vector3(x=x, y=y, z=0.0), orientation=_IDENTITY)
+                     for x, y in zip(xs[t], ys[t], strict=True)]
             agents = SceneEntity(timestamp=stamp, frame_id=FRAME, id="agents", spheres=[
                 SpherePrimitive(pose=p, size=size, color=c)
                 for p, c in zip(poses, colors, strict=True)])
