@@ -280,6 +280,36 @@ def test_variants_of_a_task_share_one_batch_and_write_what_each_alone_writes(
                     pd.read_parquet(mine).equals(pd.read_parquet(theirs)), (v, s, n, mine.name)
 
 
+def test_a_variant_with_its_own_task_gets_its_own_batch(paper_config, tmp_path, monkeypatch):
+    """Variants whose evaluation tasks differ cannot share a VMAS world; sizes may differ too."""
+    from swarmscale.evaluation import evaluate
+    from swarmscale.evaluation.evaluate import evaluate_task
+
+    cfg = paper_config()
+    cfg["env"]["max_steps"] = STEPS
+    cfg["evaluate"].update(episodes=EPISODES, record_episodes=RECORD)
+    cfg["variants"]["small_obstacle"] = {"obstacle_radius": 0.05}
+    study = validate_config(cfg)
+    paths = {}
+    for v in ("dgql", "small_obstacle"):
+        run = study.run("obstacle_avoidance", v, 0)
+        torch.manual_seed(0)
+        paths[(v, 0)] = save_policy(tmp_path / f"{v}.pt", GraphQNetwork(run.model), run, 0, 0.0)
+    batches = []
+    real = evaluate.rollout_players
+    monkeypatch.setattr(evaluate, "rollout_players", lambda players, task, n, seeds: batches.append(
+        (n, task.obstacle_radius, len(players))) or real(players, task, n, seeds))
+    outs = {("dgql", 0, 3): job_paths(tmp_path / "a3"), ("dgql", 0, 5): job_paths(tmp_path / "a5"),
+            ("small_obstacle", 0, 5): job_paths(tmp_path / "b5")}
+    frames = evaluate_task(study, "obstacle_avoidance", outs, paths)
+    assert sorted(batches) == [(3, 0.2, 1), (5, 0.05, 1), (5, 0.2, 1)]
+    monkeypatch.setattr(evaluate, "rollout_players", real)
+    alone = evaluate_group(study, "obstacle_avoidance", "small_obstacle",
+                           {(0, 5): job_paths(tmp_path / "alone")},
+                           {0: paths[("small_obstacle", 0)]})
+    pd.testing.assert_frame_equal(frames[("small_obstacle", 0, 5)], alone[(0, 5)])
+
+
 def test_evaluate_task_validates_every_variant_before_any_work(study, tmp_path):
     from swarmscale.evaluation.evaluate import evaluate_task
 

@@ -1,9 +1,8 @@
-"""Zero-shot evaluation of one (task, variant, seed, N) job (Section 5.2).
+"""Zero-shot evaluation (Section 5.2): trained policies and baselines at every swarm size.
 
-A job loads a trained policy (or builds a baseline), runs
-``evaluate.episodes`` greedy episodes with ``N`` agents in one VMAS batch with
-fully decentralised execution (Algorithm 2, :class:`DecentralisedPolicy`),
-and writes three files:
+For every (variant, seed, N) it covers, a job loads the trained policy (or
+builds the baseline), runs ``evaluate.episodes`` greedy episodes with ``N``
+agents and decentralised execution (Algorithm 2) and writes three files:
 
 * ``episodes.parquet``: one row per episode, :data:`~swarmscale.tables.EVAL_SCHEMA`;
 * ``positions.parquet``: every step (start state included) of the first
@@ -415,8 +414,25 @@ def evaluate_task(
     return results
 
 
-def _evaluate_size(study, task_cfg, n, seeds, variants, resolved, outs):
-    """Play one size of several variants in one VMAS batch and write their files."""
+def _evaluate_size(
+    study: StudyConfig, task_cfg: TaskConfig, n: int, seeds: list[int], variants: list[str],
+    resolved: Mapping[tuple[str, int], tuple[Policy, RunConfig, dict[str, Any]]],
+    outs: Mapping[tuple[str, int, int], list[Path]],
+) -> dict[tuple[str, int, int], pd.DataFrame]:
+    """Play size ``n`` of ``variants`` (one evaluation task) in one VMAS batch; write their files.
+
+    Args:
+        study: The validated study config.
+        task_cfg: The variants' common task, in its evaluation form.
+        n: Swarm size N.
+        seeds: The episode seeds every block plays.
+        variants: The variants of this batch.
+        resolved: (variant, seed) -> :func:`resolve_policy`'s policy, run config, extras.
+        outs: (variant, seed, N) -> its three output paths.
+
+    Returns:
+        (variant, seed, N) -> its episodes table, for this size.
+    """
     ev, e = study.evaluate, study.evaluate.episodes
     players: list[Player] = []
     where: dict[tuple[str, int], int] = {}  # (variant, seed) -> its block in the batch
@@ -434,6 +450,8 @@ def _evaluate_size(study, task_cfg, n, seeds, variants, resolved, outs):
         offset = sum(pl.blocks for pl in players)
         players += plan
         where.update({(v, s): offset + i for s, i in zip(block, index, strict=True)})
+    if not players:  # none of these variants is evaluated at this size
+        return {}
     positions, rewards = rollout_players(players, task_cfg, n, seeds)
     scene = Scene.of(task_cfg, ev.goal_radius)
     results = {}
