@@ -64,7 +64,8 @@ def test_run_and_report_print_the_ratio(study, tmp_path, capsys):
     assert "per env step" in out and "321 MB" in out
     assert summary["identical_files"] == summary["files"] == 2 * 3 * 3 * 3
     assert summary["different_rows"] == 0
-    assert summary["ratio_cpu"] > 0 and summary["projected_cpu"]["new"] > 0
+    # values, not speed: the ratio and the projection are whatever this machine measured
+    assert summary["ratio_cpu"] > 0 and set(summary["projected_cpu"]) == set(bench_eval.SIDES)
 
 
 @pytest.mark.slow  # a fresh interpreter importing torch, VMAS and PyG: seconds to tens
