@@ -311,6 +311,8 @@ class EvalConfig:
     """Mean goal distance that defines time_to_threshold, metres."""
     record_episodes: int = setting(4, ge=0)
     """Episodes per job whose positions go to positions.parquet (the MCAP holds all)."""
+    mcap_episodes: int | None = setting(None, ge=1, optional=True)
+    """Episodes per job written to trajectories.mcap (the first ones); null = every episode."""
     hit_radius: float = setting(0.3, gt=0)
     """Centre distance to the obstacle (metres) within which an agent-step counts as a hit in
     obstacle_hits: the authors' count (surface distance <= 0.2 with their 0.05 m obstacle)."""

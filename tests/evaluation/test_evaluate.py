@@ -352,3 +352,26 @@ def test_evaluation_episode_length_and_variant_task(study, tmp_path, paper_confi
     cfg["variants"]["small_obstacle"] = {"obstacle_radius": 0.05}
     assert validate_config(cfg).task_config("obstacle_avoidance",
                                             "small_obstacle").obstacle_radius == 0.05
+
+
+def test_mcap_episodes_writes_the_first_episodes_only(paper_config, policy, study, tmp_path):
+    """evaluate.mcap_episodes: the MCAP holds the first episodes, bit for bit those of the full
+    file; the Parquet tables are unchanged."""
+    cfg = paper_config()
+    cfg["env"]["max_steps"] = STEPS
+    cfg["evaluate"].update(episodes=EPISODES, record_episodes=RECORD, mcap_episodes=2)
+    short = validate_config(cfg)
+    run_eval(study, tmp_path / "all", policy_path=policy)
+    run_eval(short, tmp_path / "two", policy_path=policy)
+    full, cut = read_mcap_metadata(tmp_path / "all" / "trajectories.mcap"), read_mcap_metadata(
+        tmp_path / "two" / "trajectories.mcap")
+    assert full["episodes"] == EPISODES and cut["episodes"] == 2
+    assert cut["episode_seeds"] == full["episode_seeds"][:2]
+    for e in range(2):
+        pd.testing.assert_frame_equal(read_episode(tmp_path / "two" / "trajectories.mcap", e),
+                                      read_episode(tmp_path / "all" / "trajectories.mcap", e))
+    with pytest.raises(ValueError):
+        read_episode(tmp_path / "two" / "trajectories.mcap", 2)
+    a = pd.read_parquet(tmp_path / "all" / "episodes.parquet")
+    b = pd.read_parquet(tmp_path / "two" / "episodes.parquet")
+    pd.testing.assert_frame_equal(a, b)

@@ -392,7 +392,8 @@ def _write_outputs(
             staged[2], recording,
             metadata={
                 "task": task.name, "variant": run.variant, "seed": int(run.seed),
-                "n_agents": n_agents, "episodes": ev.episodes, "episode_seeds": seeds,
+                "n_agents": n_agents, "episodes": recording.episodes,
+                "episode_seeds": None if seeds is None else seeds[:recording.episodes],
                 "config": run.to_dict(), "config_hash": run.hash,
                 "evaluate": dataclasses.asdict(ev),
                 **{k: v for k, v in extra.items() if v is not None},
@@ -512,7 +513,8 @@ def _evaluate_size(
         rows = slice(b * e, (b + 1) * e)
         metrics = episode_metrics(positions[:, rows], rewards[:, rows], task_cfg, ev)
         pos = positions[:, rows].contiguous()
-        recording = Recording.of(pos.numpy(), scene)
+        shown = e if ev.mcap_episodes is None else min(ev.mcap_episodes, e)
+        recording = Recording.of(pos[:, :shown].numpy(), scene)
         for (v, s), at in where.items():
             if at != b:
                 continue

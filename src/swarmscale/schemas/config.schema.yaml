@@ -571,6 +571,12 @@ properties:
         type: integer
         minimum: 0
         description: Episodes per job whose positions go to positions.parquet (the MCAP holds all).
+      mcap_episodes:
+        anyOf:
+        - type: integer
+          minimum: 1
+        - type: 'null'
+        description: Episodes per job written to trajectories.mcap (the first ones); null = every episode.
       hit_radius:
         type: number
         exclusiveMinimum: 0
