@@ -44,7 +44,7 @@ def test_the_profile_plans_imports_instead_of_training(work):
     counts = _planned(snakemake(wf, "-n", "--cores", "2", *PROFILE, *_imports(models)))
     assert counts["import_policy"] == 2  # one job per task, all 10 seeds
     assert not {"train", "train_ablation", "train_seed"} & set(counts)
-    assert counts["evaluate_main"] == 2 * 3  # dgql, random, greedy per task
+    assert counts["evaluate_main"] == 2  # one job per task: dgql, random and greedy
     assert counts["aggregate_train"] == 1 and counts["stats_claims"] == 1
 
 
