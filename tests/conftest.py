@@ -45,6 +45,11 @@ from _smoke import COPY_IGNORE, ROOT, SMOKE, TIMEOUT, copy_workflow
 __all__ = ["COPY_IGNORE", "ROOT", "SMOKE", "TIMEOUT", "copy_run", "copy_workflow", "snakemake"]
 
 SNAKEMAKE = [sys.executable, "-m", "snakemake"]
+# Every snakemake the suite starts (and the background smoke build) finds the stand-in
+# scontrol of tests/no_slurm_controller first: it spares the Slurm plugin's ~9 s probe of
+# a controller that the local tests never use (see the script).
+NO_SLURM_CONTROLLER = Path(__file__).parent / "no_slurm_controller"
+os.environ["PATH"] = f"{NO_SLURM_CONTROLLER}{os.pathsep}{os.environ.get('PATH', '')}"
 #: The fixture whose users wait for the shared smoke run.
 SMOKE_FIXTURE = "smoke_run"
 # One id per test session, the same in every xdist worker of it.

@@ -737,7 +737,17 @@ class StudyConfig:
                             )
 
     def resolve(self, variant: str) -> tuple[ModelConfig, TrainConfig]:
-        """Apply a variant's model and train overrides to the default configs."""
+        """Apply a variant's model and train overrides to the default configs.
+
+        The answer is computed once per variant and kept (both configs are frozen): the
+        workflow asks it for every job of the DAG, thousands of times at parse time.
+        """
+        cache = self.__dict__.setdefault("_resolved", {})  # not a field: eq and repr ignore it
+        if variant not in cache:
+            cache[variant] = self._resolve(variant)
+        return cache[variant]
+
+    def _resolve(self, variant: str) -> tuple[ModelConfig, TrainConfig]:
         over = self._overrides(variant)
         try:
             model = dataclasses.replace(
