@@ -348,7 +348,8 @@ def test_go_to_position_learns(tmp_path, paper_config):
     run = dataclasses.replace(run, train=dataclasses.replace(
         run.train, episodes=200, eps_decay=0.01))
     out = train(run, tmp_path / "policy.pt", tmp_path / "curve.parquet", progress=False)
-    assert out["wall_seconds"] < 300
+    # its time is a benchmark's (swarmscale bench train), not an assertion's
+    assert out["episodes"] == 200 and len(pd.read_parquet(tmp_path / "curve.parquet")) == 200
     model, _, _ = load_policy(tmp_path / "policy.pt", task="go_to_position")
     policy = DecentralisedPolicy(model)
     seeds = [2_000_000 + e for e in range(16)]  # start states no run has seen

@@ -10,8 +10,9 @@ in a temporary directory, so it neither reads nor writes the repository's
 ``results/`` nor recomputes what the shared run already did: the copy loses
 one ``train`` job's outputs (every seed of the first task's first main
 variant), its evaluation and everything built from all jobs, so the killed run
-has that job and what depends on it to do, and the resumed run's tables are
-compared with the shared run's. ``SWARMSCALE_E2E_TIMEOUT`` (seconds per Snakemake run, default
+has that job and what depends on it to do; the killed and the resumed run build
+the train and eval tables (not the statistics and report, the shared run's to
+test), and the resumed run's tables are compared with the shared run's. ``SWARMSCALE_E2E_TIMEOUT`` (seconds per Snakemake run, default
 1800) bounds each run; ``SWARMSCALE_E2E_KILL_AFTER`` (default 5 s) is how long
 the train job runs before the kill. ``SWARMSCALE_E2E_REPO`` points the test at
 another workflow (a stand-in DAG): it then starts from an empty copy of it.
@@ -126,8 +127,8 @@ def _kill_tree(proc: subprocess.Popen[str]) -> None:
     psutil.wait_procs(victims, timeout=30)
 
 
-def _kill_during_train(workdir: Path) -> tuple[dict[str, str], float, str]:
-    """Start the smoke run, SIGKILL it while a train job runs.
+def _kill_during_train(workdir: Path, *targets: str) -> tuple[dict[str, str], float, str]:
+    """Start the smoke run (of ``targets``, default all), SIGKILL it while a train job runs.
 
     Returns:
         The killed train job's block (rule, wildcards, output), the kill time,
@@ -136,7 +137,7 @@ def _kill_during_train(workdir: Path) -> tuple[dict[str, str], float, str]:
     log_path = workdir / "killed-run.log"
     with log_path.open("w") as log_file:
         proc = subprocess.Popen(
-            [*SNAKEMAKE, *BASE_ARGS],
+            [*SNAKEMAKE, *BASE_ARGS, *targets],
             cwd=workdir,
             stdout=log_file,
             stderr=subprocess.STDOUT,
@@ -179,6 +180,10 @@ def _train_outputs(job: dict[str, str]) -> list[str]:
 # What the train and evaluate jobs of one (task, variant) write; every other entry of
 # results/ is built from all of them (tables, statistics, figures, manifest, archive).
 PER_JOB = ("train", "eval", "bench", "logs", "benchmarks")
+# What the resumed copy of the shared run builds and compares: the tables of every train
+# and evaluate job. The statistics, figures and report built from them are the shared
+# run's to test; rebuilding them here would add a minute and check nothing new.
+TABLES = ("results/tables/train.parquet", "results/tables/eval.parquet")
 
 
 def _forget_one_train_job(run: Path) -> str:
@@ -208,11 +213,12 @@ def test_kill_minus_nine_mid_train_then_resume_gives_identical_tables(
     if REPO == ROOT:  # the shared run, less one train job and the tables built from it
         killed = copy_run(smoke_run, tmp_path / "killed")
         forgotten = _forget_one_train_job(killed)
-    else:
-        killed, forgotten = _copy_workflow(tmp_path / "killed"), None
+        targets = TABLES
+    else:  # a stand-in DAG: all of it
+        killed, forgotten, targets = _copy_workflow(tmp_path / "killed"), None, ()
 
     # 1. Kill -9 the whole Snakemake process group while a train job runs.
-    victim, kill_time, killed_log = _kill_during_train(killed)
+    victim, kill_time, killed_log = _kill_during_train(killed, *targets)
     outputs = _train_outputs(victim)
     assert outputs, f"could not read the killed job's outputs from:\n{killed_log[-3000:]}"
     assert any(o.endswith("policy.pt") for o in outputs), outputs
@@ -224,14 +230,14 @@ def test_kill_minus_nine_mid_train_then_resume_gives_identical_tables(
     #    --rerun-incomplete Snakemake refuses its partial files, and a dry run
     #    schedules the killed job again.
     partial = [o for o in outputs if (killed / o).exists()]
-    strict = _run(killed, "--dry-run")
+    strict = _run(killed, "--dry-run", *targets)
     if partial:
         assert strict.returncode != 0, "partial outputs were accepted as complete"
         text = strict.stdout + strict.stderr
         assert "IncompleteFilesException" in text, text[-3000:]
         for path in partial:
             assert path in text, f"{path} not reported incomplete:\n{text[-3000:]}"
-    plan = _run(killed, "--dry-run", "--rerun-incomplete")
+    plan = _run(killed, "--dry-run", "--rerun-incomplete", *targets)
     _check_ok(plan, "dry run after the kill")
     planned = _started_jobs(plan.stdout + plan.stderr)
     assert any(
@@ -242,7 +248,7 @@ def test_kill_minus_nine_mid_train_then_resume_gives_identical_tables(
     # 3. Resume with the same command. SIGKILL leaves Snakemake's directory
     #    lock behind, so the documented recovery is --unlock, then the rerun.
     _check_ok(_run(killed, "--unlock"), "snakemake --unlock")
-    resumed = _run(killed, "--rerun-incomplete")
+    resumed = _run(killed, "--rerun-incomplete", *targets)
     _check_ok(resumed, "resumed run")
     for path in outputs:
         target = killed / path
@@ -252,7 +258,7 @@ def test_kill_minus_nine_mid_train_then_resume_gives_identical_tables(
     if incomplete_dir.is_dir():
         left = [p for p in incomplete_dir.rglob("*") if p.is_file()]
         assert not left, f"incomplete markers left after the resume: {left}"
-    done = _run(killed, "--dry-run")
+    done = _run(killed, "--dry-run", *targets)
     _check_ok(done, "dry run after the resume")
     assert "Nothing to be done" in done.stdout + done.stderr, done.stdout[-3000:]
 
