@@ -98,6 +98,7 @@ evaluate:                  # zero-shot evaluation (Section 5.2)
   distance_threshold: 0.2  # mean goal distance defining time_to_threshold, in m
   record_episodes: 4       # episodes per job copied to positions.parquet (figures)
   mcap_episodes: null      # episodes per job in trajectories.mcap (the first ones); null = every one
+  batch_blocks: 128        # most (seed, episodes) blocks in one VMAS batch (~7 MB each at N=30): bounds memory
   hit_radius: 0.3          # obstacle_hits: centre distance in m counted as a hit (the authors' count)
   starts: suite            # start centres: suite (from seed + e) | authors (their 8 test starts per task, seed 6967)
 

@@ -10,13 +10,13 @@
 #   e1 (onset ~100) 106. Rows that no number of seeds decides at 32 episodes (the
 #   episode and shared per-N parts of the variance alone are too large): b, d, g1 and the
 #   per-N rows a1 / a2 at 0.1 m (decided already: their effects are 1.3-2.6 m) and h1.
-# Budget: the whole profile in 60 minutes of the 2-core machine, about 7000 CPU-seconds
-# at the per-job costs of docs/PERFORMANCE.md (a stacked training costs about 45 + 44 S
-# CPU-s per task for S seeds, an evaluation block of 32 episodes about 9 CPU-s per task
-# with 4 episodes per MCAP file). Three variants x 16 seeds is about 5600 CPU-s; 20
-# seeds would be about 6900, past the budget once scheduling gaps are counted. So every
-# variant gets 16 seeds: e3 (OA) is powered, the other undecided rows say in
-# claims.parquet (undecided_why) how many seeds or episodes they would need.
+# Budget: the whole profile in 60 minutes of the 2-core machine. Measured (docs/PERFORMANCE.md,
+# "The decisive profile"): three variants x 16 seeds take 70 min 53 s, 7450 CPU-s, of which
+# the six 16-seed trainings are 6180 (888-1228 CPU-s each); 60 minutes would hold at about 12
+# seeds (estimate). The profile keeps 16, past the budget, because the power analysis asks
+# for them (e3 on Obstacle Avoidance: 16) and the measured run shows what they decide; the
+# rows still undecided say in claims.parquet (undecided_why) how many seeds or episodes
+# they would need.
 #
 # The paper study is nested inside: seeds 0-7 and the first 32 episodes are exactly the
 # paper study's (same training seeds, same episode seeds), and claims.parquet gives each

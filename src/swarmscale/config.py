@@ -313,6 +313,11 @@ class EvalConfig:
     """Episodes per job whose positions go to positions.parquet (the MCAP holds all)."""
     mcap_episodes: int | None = setting(None, ge=1, optional=True)
     """Episodes per job written to trajectories.mcap (the first ones); null = every episode."""
+    batch_blocks: int = setting(128, ge=1)
+    """Most blocks (one seed's episodes; a deterministic baseline's one for all seeds) in one
+    VMAS batch of an evaluation job; more are played in near-equal batches of at most this
+    many. Bounds the memory of a batch (about 7 MB per block at N = 30 and 32 episodes, so
+    128 blocks is about 1 GB: docs/PERFORMANCE.md); the values do not depend on it."""
     hit_radius: float = setting(0.3, gt=0)
     """Centre distance to the obstacle (metres) within which an agent-step counts as a hit in
     obstacle_hits: the authors' count (surface distance <= 0.2 with their 0.05 m obstacle)."""

@@ -55,7 +55,7 @@ def test_comparison_is_seed_level_holm_corrected_and_signed():
     by_n = out.set_index("n_agents")
     # identical below the knot (up to noise); clearly better (smaller distance) at 25 and 30
     assert by_n.loc[30, "verdict"] == "better" and by_n.loc[25, "verdict"] == "better"
-    assert (by_n.loc[[10, 15, 20], "verdict"] == "no difference").all()
+    assert (by_n.loc[[10, 15, 20], "verdict"] == "no significant difference").all()
     assert (out["p_holm"] >= out["p_value"]).all()
     assert by_n.loc[30, "diff"] == pytest.approx(-0.5, abs=0.02)
 
@@ -73,7 +73,7 @@ def test_seed_spread_is_not_an_effect():
         b["episode"] = a["episode"].iloc[: len(b)].to_numpy()  # same episode labels
         out = compare_to_reference(pd.concat([a, b]), "g", ["k8"], np.random.default_rng(0),
                                    n_boot=20)
-        hits += bool((out["verdict"] != "no difference").any())
+        hits += bool((out["verdict"] != "no significant difference").any())
     assert hits <= 6  # 5% family-wise; 6 of 40 allows for chance
 
 

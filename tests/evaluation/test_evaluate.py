@@ -375,3 +375,71 @@ def test_mcap_episodes_writes_the_first_episodes_only(paper_config, policy, stud
     a = pd.read_parquet(tmp_path / "all" / "episodes.parquet")
     b = pd.read_parquet(tmp_path / "two" / "episodes.parquet")
     pd.testing.assert_frame_equal(a, b)
+
+
+def test_split_batches_near_equal_and_a_deterministic_baseline_whole():
+    """65 blocks under a cap of 32: three batches of at most 22; greedy is one block."""
+    from swarmscale.evaluation.evaluate import split_batches
+
+    s16 = list(range(16))
+    chosen = [("dgql", s16), ("mlp", s16), ("sum", s16), ("greedy", s16), ("random", s16)]
+    batches = split_batches(chosen, 32)
+    blocks = [sum(1 if v == "greedy" else len(ss) for v, ss in b) for b in batches]
+    assert blocks == [22, 22, 21]
+    assert batches[0] == [("dgql", s16), ("mlp", s16[:6])]
+    assert batches[1] == [("mlp", s16[6:]), ("sum", s16[:12])]
+    assert batches[2] == [("sum", s16[12:]), ("greedy", s16), ("random", s16)]
+    # every (variant, seed) exactly once, in order
+    flat = [(v, s) for b in batches for v, ss in b for s in ss]
+    assert flat == [(v, s) for v, ss in chosen for s in ss]
+    assert split_batches(chosen, 65) == [chosen]  # under the cap: one batch, as before
+    assert split_batches([("greedy", s16)], 1) == [[("greedy", s16)]]
+    assert [len(b) for b in split_batches([("dgql", [0, 1, 2])], 1)] == [1, 1, 1]
+    assert split_batches([], 4) == []
+
+
+def test_batch_blocks_moves_no_value(study, tmp_path, monkeypatch):
+    """A job played in batches of at most 2 blocks writes what one batch writes, byte for byte."""
+    import dataclasses
+
+    from swarmscale.evaluation import evaluate
+    from swarmscale.evaluation.evaluate import evaluate_task
+
+    ckpts = checkpoints(study, tmp_path)
+    variants = {"dgql": ckpts, "greedy": dict.fromkeys(ckpts), "random": dict.fromkeys(ckpts)}
+    policies = {(v, s): p for v, paths in variants.items() for s, p in paths.items()}
+    files = {}
+    for cap in (32, 2):
+        small = dataclasses.replace(study, evaluate=dataclasses.replace(study.evaluate,
+                                                                        batch_blocks=cap))
+        batches = []
+        real = evaluate.rollout_players
+        monkeypatch.setattr(evaluate, "rollout_players", lambda players, *a, **kw: batches.append(
+            sum(p.blocks for p in players)) or real(players, *a, **kw))
+        outs = {(v, s, n): job_paths(tmp_path / str(cap) / v / f"{s}-{n}")
+                for v in variants for s in ckpts for n in (3, 5)}
+        evaluate_task(small, "obstacle_avoidance", outs, policies)
+        monkeypatch.setattr(evaluate, "rollout_players", real)
+        files[cap] = outs
+        # 3 dgql seeds + greedy once + 3 random seeds = 7 blocks per size
+        assert batches == ([7] * 2 if cap == 32 else [2, 2, 2, 1] * 2)
+    from mcap.reader import make_reader
+
+    def messages(path):
+        with open(path, "rb") as f:
+            return [(ch.topic, m.log_time, m.data)
+                    for _, ch, m in make_reader(f).iter_messages(log_time_order=False)]
+
+    for key, mine in files[2].items():
+        episodes, positions, mcap = mine
+        ref = files[32][key]
+        pd.testing.assert_frame_equal(pd.read_parquet(episodes), pd.read_parquet(ref[0]),
+                                      check_exact=True)
+        pd.testing.assert_frame_equal(pd.read_parquet(positions), pd.read_parquet(ref[1]),
+                                      check_exact=True)
+        assert messages(mcap) == messages(ref[2]), key  # the metadata records the cap
+        meta, meta_ref = read_mcap_metadata(mcap), read_mcap_metadata(ref[2])
+        assert (meta["evaluate"]["batch_blocks"], meta_ref["evaluate"]["batch_blocks"]) == (2, 32)
+        for m in (meta, meta_ref):
+            del m["evaluate"]["batch_blocks"]
+        assert meta == meta_ref

@@ -9,6 +9,8 @@
 # batch: rule train_seed runs them one job per seed.
 # Logic: swarmscale.learn.train; paths: TRAIN and train_targets() in common.smk.
 # Resources (mem_mb, runtime) come from the profiles (workflow/profiles/*).
+# Trainings are the critical path of every study: `priority: 1` starts each one as
+# soon as a core is free, before evaluations and figures of trainings already done.
 
 
 rule train:
@@ -24,6 +26,7 @@ rule train:
     params:
         seeds=list(STUDY.seeds),
     threads: 1
+    priority: 1
     script:
         "../scripts/train.py"
 
@@ -51,5 +54,6 @@ rule train_seed:
     params:
         seeds=wildcard_seed,
     threads: 1
+    priority: 1
     script:
         "../scripts/train.py"

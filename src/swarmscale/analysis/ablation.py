@@ -137,8 +137,8 @@ def compare_to_reference(
         return out
     out["verdict"] = out["verdict"].astype(object)
     tested = out["verdict"].isna()
-    out.loc[tested, "verdict"] = "no difference"
-    _holm_verdicts(out, tested, alpha, ("better", "worse", "no difference"))
+    out.loc[tested, "verdict"] = "no significant difference"
+    _holm_verdicts(out, tested, alpha, ("better", "worse", "no significant difference"))
     return out
 
 

@@ -30,7 +30,9 @@ variant; one (seed, N) is the special case ``swarmscale evaluate`` runs, with
 and every size is ONE VMAS batch of all the variants (that share an
 evaluation task) and all their seeds (:func:`rollout_players`): VMAS's step
 cost is mostly Python work per pair of entities, nearly flat in the batch
-size. Within the batch (:func:`plan_players`):
+size. Above ``evaluate.batch_blocks`` blocks (a job of many seeds and
+variants) a size is played in near-equal batches of at most that many
+(:func:`split_batches`), which bounds the job's memory and moves no value. Within the batch (:func:`plan_players`):
 
 * learned networks of one architecture act in one seed-stacked forward
   (:class:`swarmscale.evaluation.stacked.StackedPolicy`); a seed's episodes
@@ -56,7 +58,9 @@ complete: an error leaves existing outputs untouched and creates none.
 from __future__ import annotations
 
 import contextlib
+import ctypes
 import dataclasses
+import gc
 import logging
 from collections.abc import Mapping, Sequence
 from pathlib import Path
@@ -487,15 +491,96 @@ def _evaluate_size(
     Returns:
         (variant, seed, N) -> its episodes table, for this size.
     """
+    ev = study.evaluate
+    chosen: list[tuple[str, list[int]]] = []  # (variant, its seeds played at this size)
+    for v in variants:
+        block = [s for (v2, s) in resolved if v2 == v and (v, s, n) in outs]
+        if block:
+            log.info("evaluating %s/%s seeds=%s at N=%d: %d episodes each", task_cfg.name, v,
+                     block, n, ev.episodes)
+            chosen.append((v, block))
+    scene = Scene.of(task_cfg, ev.goal_radius)
+    results: dict[tuple[str, int, int], pd.DataFrame] = {}
+    for batch in split_batches(chosen, ev.batch_blocks):
+        results.update(_play_batch(study, task_cfg, n, seeds, batch, resolved, outs, scene,
+                                   centres))
+        release_memory()
+    return results
+
+
+def release_memory() -> None:
+    """Free what a played batch left behind and give it back to the operating system.
+
+    A played VMAS world is a reference cycle holding its tensors (Python's collector
+    counts objects, not bytes, so it may wait many sizes), and glibc keeps freed heap
+    pages of varying sizes in its arenas. Without this the decisive study's
+    Obstacle-Avoidance evaluation job (17 sizes of 65 blocks) peaked at 4.3 GB; with it,
+    the memory after each size stays flat (docs/PERFORMANCE.md). ``malloc_trim`` is
+    glibc's; elsewhere only the collection runs.
+    """
+    gc.collect()
+    try:
+        ctypes.CDLL("libc.so.6").malloc_trim(0)
+    except (OSError, AttributeError):  # not glibc
+        pass
+
+
+def split_batches(chosen: Sequence[tuple[str, list[int]]], batch_blocks: int
+                  ) -> list[list[tuple[str, list[int]]]]:
+    """Cut a size's (variant, seeds) into VMAS batches of at most ``batch_blocks`` blocks.
+
+    A block is one seed's E episodes, except that a deterministic baseline plays
+    one block for all its seeds (never cut). With B blocks in all, the batches
+    are ``ceil(B / batch_blocks)`` of near-equal size, in the given order, a
+    variant's seeds cut where a batch is full. Values do not depend on the cut
+    (environments do not interact, and a stacked forward is bitwise per seed);
+    memory does: an evaluation job's peak grows with the blocks of one batch.
+
+    Args:
+        chosen: (variant, its seeds in seed order) in play order.
+        batch_blocks: The most blocks in one batch (``evaluate.batch_blocks``).
+
+    Returns:
+        The batches, each a list of (variant, seeds).
+    """
+    units = [(v, ss, 1 if v in DETERMINISTIC_BASELINES else len(ss)) for v, ss in chosen]
+    total = sum(b for _, _, b in units)
+    if total == 0:
+        return []
+    n_batches = -(-total // batch_blocks)
+    target = -(-total // n_batches)  # near-equal: no batch above this, none above the cap
+    batches: list[list[tuple[str, list[int]]]] = [[]]
+    room = target
+    for v, ss, blocks in units:
+        if blocks == 1 and len(ss) > 1:  # a deterministic baseline: one block, all seeds
+            if room == 0:
+                batches.append([])
+                room = target
+            batches[-1].append((v, list(ss)))
+            room -= 1
+            continue
+        rest = list(ss)
+        while rest:
+            if room == 0:
+                batches.append([])
+                room = target
+            take, rest = rest[:room], rest[room:]
+            batches[-1].append((v, take))
+            room -= len(take)
+    return batches
+
+
+def _play_batch(
+    study: StudyConfig, task_cfg: TaskConfig, n: int, seeds: list[int] | None,
+    batch: Sequence[tuple[str, list[int]]],
+    resolved: Mapping[tuple[str, int], tuple[Policy, RunConfig, dict[str, Any]]],
+    outs: Mapping[tuple[str, int, int], list[Path]], scene: Scene, centres: Tensor | None,
+) -> dict[tuple[str, int, int], pd.DataFrame]:
+    """Play one VMAS batch of (variant, seeds) at size ``n``; write their files."""
     ev, e = study.evaluate, study.evaluate.episodes
     players: list[Player] = []
     where: dict[tuple[str, int], int] = {}  # (variant, seed) -> its block in the batch
-    for v in variants:
-        block = [s for (v2, s) in resolved if v2 == v and (v, s, n) in outs]
-        if not block:
-            continue
-        log.info("evaluating %s/%s seeds=%s at N=%d: %d episodes each", task_cfg.name, v, block,
-                 n, e)
+    for v, block in batch:
         # learned policies are stateless; a baseline starts afresh in every job (its
         # generator from the job's seed), exactly as in a one-size job
         policies = [(make_baseline(v, resolved[(v, s)][1].task, s) if v in BASELINES
@@ -507,7 +592,6 @@ def _evaluate_size(
     if not players:  # none of these variants is evaluated at this size
         return {}
     positions, rewards = rollout_players(players, task_cfg, n, seeds, centres)
-    scene = Scene.of(task_cfg, ev.goal_radius)
     results = {}
     for b in sorted(set(where.values())):  # metrics and MCAP messages once per block played
         rows = slice(b * e, (b + 1) * e)

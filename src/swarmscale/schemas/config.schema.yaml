@@ -577,6 +577,13 @@ properties:
           minimum: 1
         - type: 'null'
         description: Episodes per job written to trajectories.mcap (the first ones); null = every episode.
+      batch_blocks:
+        type: integer
+        minimum: 1
+        description: 'Most blocks (one seed''s episodes; a deterministic baseline''s one for all seeds)
+          in one VMAS batch of an evaluation job; more are played in near-equal batches of at most this
+          many. Bounds the memory of a batch (about 7 MB per block at N = 30 and 32 episodes, so 128 blocks
+          is about 1 GB: docs/PERFORMANCE.md); the values do not depend on it.'
       hit_radius:
         type: number
         exclusiveMinimum: 0
@@ -596,6 +603,7 @@ properties:
     - goal_radius
     - distance_threshold
     - record_episodes
+    - batch_blocks
     - hit_radius
   variants:
     type: object
