@@ -412,10 +412,14 @@ def test_batch_blocks_moves_no_value(study, tmp_path, monkeypatch):
     for cap in (32, 2):
         small = dataclasses.replace(study, evaluate=dataclasses.replace(study.evaluate,
                                                                         batch_blocks=cap))
-        batches = []
+        batches: list[int] = []
         real = evaluate.rollout_players
-        monkeypatch.setattr(evaluate, "rollout_players", lambda players, *a, **kw: batches.append(
-            sum(p.blocks for p in players)) or real(players, *a, **kw))
+
+        def counted(players, *a, _seen=batches, _real=real, **kw):
+            _seen.append(sum(p.blocks for p in players))
+            return _real(players, *a, **kw)
+
+        monkeypatch.setattr(evaluate, "rollout_players", counted)
         outs = {(v, s, n): job_paths(tmp_path / str(cap) / v / f"{s}-{n}")
                 for v in variants for s in ckpts for n in (3, 5)}
         evaluate_task(small, "obstacle_avoidance", outs, policies)

@@ -5,17 +5,17 @@ crashed node, an OOM kill or a pre-empted CI runner does) must leave nothing
 that a rerun takes for a finished output, and the resumed run must produce
 tables value-identical to an uninterrupted run.
 
-The test works on a copy of the session's shared smoke run (``conftest.smoke_run``)
-in a temporary directory, so it neither reads nor writes the repository's
-``results/`` nor recomputes what the shared run already did: the copy loses
-one ``train`` job's outputs (every seed of the first task's first main
-variant), its evaluation and everything built from all jobs, so the killed run
-has that job and what depends on it to do; the killed and the resumed run build
-the train and eval tables (not the statistics and report, the shared run's to
-test), and the resumed run's tables are compared with the shared run's. ``SWARMSCALE_E2E_TIMEOUT`` (seconds per Snakemake run, default
-1800) bounds each run; ``SWARMSCALE_E2E_KILL_AFTER`` (default 5 s) is how long
-the train job runs before the kill. ``SWARMSCALE_E2E_REPO`` points the test at
-another workflow (a stand-in DAG): it then starts from an empty copy of it.
+The test works on a copy of the session's shared smoke run (``conftest.smoke_run``) in
+a temporary directory, so it neither reads nor writes the repository's ``results/``
+nor recomputes what the shared run already did: the copy loses one ``train`` job's
+outputs (every seed of the first task's first main variant), its evaluation and
+everything built from all jobs, so the killed run has that job and what depends on it
+to do; the killed and the resumed run build the train and eval tables (not the
+statistics and report, the shared run's to test), and the resumed run's tables are
+compared with the shared run's. ``SWARMSCALE_E2E_TIMEOUT`` (seconds per Snakemake run,
+default 1800) bounds each run; ``SWARMSCALE_E2E_KILL_AFTER`` (default 5 s) is how long
+the train job runs before the kill. ``SWARMSCALE_E2E_REPO`` points the test at another
+workflow (a stand-in DAG): it then starts from an empty copy of it.
 """
 
 from __future__ import annotations

@@ -1,11 +1,12 @@
 """The per-seed training rule (scale-aware variants) runs through its adapter.
 
 The smoke study has no scale-aware variant, so without this test the rule
-``train_seed`` would only ever run in the full paper study. The variant's
-training N range here is [10, 10] instead of the paper's [5, 15]: the rule, its adapter and the compiled scale-aware learner are the same, but each
-drawn N costs inductor compilations of its own (about three graphs per size, tens
-of seconds on a cold cache), so one size keeps the test at the cost of one
-compile, and its N is the smoke study's N_train. Drawing N from a wider range, per seed and per episode, is the unit
+``train_seed`` would only ever run in the full paper study. The variant's training N
+range here is [10, 10] instead of the paper's [5, 15]: the rule, its adapter and the
+compiled scale-aware learner are the same, but each drawn N costs inductor
+compilations of its own (about three graphs per size, tens of seconds on a cold
+cache), so one size keeps the test at the cost of one compile, and its N is the smoke
+study's N_train. Drawing N from a wider range, per seed and per episode, is the unit
 tests' (``tests/learn/test_train.py``, ``n_agents_range=(3, 5)`` and ``(3, 6)``).
 """
 

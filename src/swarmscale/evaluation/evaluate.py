@@ -32,7 +32,8 @@ evaluation task) and all their seeds (:func:`rollout_players`): VMAS's step
 cost is mostly Python work per pair of entities, nearly flat in the batch
 size. Above ``evaluate.batch_blocks`` blocks (a job of many seeds and
 variants) a size is played in near-equal batches of at most that many
-(:func:`split_batches`), which bounds the job's memory and moves no value. Within the batch (:func:`plan_players`):
+(:func:`split_batches`), which bounds the job's memory and moves no value.
+Within the batch (:func:`plan_players`):
 
 * learned networks of one architecture act in one seed-stacked forward
   (:class:`swarmscale.evaluation.stacked.StackedPolicy`); a seed's episodes
