@@ -131,6 +131,7 @@ def _outside(meta):
              "lt": lambda b: b}[key](meta[key]) for key in BOUNDS if key in meta]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("cls", [ModelConfig, TrainConfig, EvalConfig, BenchConfig, ReportConfig],
                          ids=lambda c: c.__name__)
 def test_code_built_configs_get_the_schemas_bounds(paper_cfg, cls):

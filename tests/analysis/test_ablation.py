@@ -60,6 +60,7 @@ def test_comparison_is_seed_level_holm_corrected_and_signed():
     assert by_n.loc[30, "diff"] == pytest.approx(-0.5, abs=0.02)
 
 
+@pytest.mark.slow
 def test_seed_spread_is_not_an_effect():
     """Two identical algorithms, 8 vs 3 seeds, seed spread 0.15 m: 'different' only by chance.
 

@@ -158,6 +158,7 @@ def test_verdict_words_are_the_documented_ones(planted):
     assert set(s["role"]) == set(claims.ROLES)
 
 
+@pytest.mark.slow
 def test_no_row_compares_learned_policies_with_episodes_as_unit():
     ev = _with_variant(_with_variant(eval_table(), "mlp", shift=0.2), "k8", slope=-0.008)
     s, _ = claims.evaluate_claims(CLAIMS_YAML, {"eval": ev})
@@ -216,6 +217,7 @@ def test_require_any_size_is_read():
         claims.normalise_claims(doc)
 
 
+@pytest.mark.slow
 def test_bit_identical_reruns(tmp_path):
     tables = {"eval": eval_table(), "train": train_table()}
     a = claims.write_claims(CLAIMS_YAML, tables, tmp_path / "a.parquet",
@@ -352,6 +354,7 @@ def test_explained_by_geometry_needs_equivalence(planted):
     assert row["verdict"] == "geometry not ruled out"
 
 
+@pytest.mark.slow
 def test_margins_are_half_the_packing_floor_rise():
     """The stated margins are the physical size their reason names, recomputed here."""
     from swarmscale.analysis.packing import packing_floor
@@ -399,6 +402,7 @@ def _diverged(ev, seed=3, by=1.0):
     return ev
 
 
+@pytest.mark.slow
 def test_a_diverged_seed_is_flagged_kept_and_its_weight_shown():
     seeds = tuple(range(8))
     ev = _diverged(eval_table(seeds=seeds, variants={"dgql": seeds, "random": seeds,
@@ -479,6 +483,7 @@ def test_seeds_needed_is_at_the_stated_effect_not_the_observed():
     assert large.loc[0, "seeds_needed"] <= small.loc[0, "seeds_needed"]
 
 
+@pytest.mark.slow
 def test_every_verdict_word_is_reachable_by_a_planted_table(planted):
     """The union of the planted tables of this module reaches every verdict word."""
     summary, _ = planted
@@ -500,6 +505,7 @@ def test_every_verdict_word_is_reachable_by_a_planted_table(planted):
     assert seen == set(claims.VERDICTS)
 
 
+@pytest.mark.slow
 def test_nested_study_is_the_subset_and_undecided_rows_say_why(tmp_path):
     """The nested study's verdicts are the claims on its seeds and first episodes alone, equal
     to evaluating those tables directly; undecided rows name their reason."""

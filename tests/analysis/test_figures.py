@@ -41,6 +41,7 @@ def _assert_written(paths):
         assert p.is_file() and p.stat().st_size > 1000
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", [f.name for f in figures.FIGURES])
 def test_every_figure_renders(tables, tmp_path, study, name):
     _assert_written(figures.render(name, tables, tmp_path / name, study))
@@ -71,6 +72,7 @@ def test_style_ships_with_the_package():
     assert _base.STYLE.parent == Path(figures.__file__).parent
 
 
+@pytest.mark.slow
 def test_missing_sizes_and_variants_degrade(tables, tmp_path):
     rng = np.random.default_rng(0)
     _assert_written(fig6_kde(tables["positions"], tmp_path / "kde", rng, sizes=[15, 99]))
@@ -106,6 +108,7 @@ def test_geometry_is_the_study_s():
     assert geo["go_to_position"]["obstacle_radius"] is None
 
 
+@pytest.mark.slow
 def test_pdf_is_reproducible(tables, tmp_path):
     a = fig5_scaling_boxplots(tables["eval"], tmp_path / "a")
     b = fig5_scaling_boxplots(tables["eval"], tmp_path / "b")
@@ -118,12 +121,14 @@ def test_unknown_figure(tmp_path, study):
         figures.render("fig99", {}, tmp_path / "x", study)
 
 
+@pytest.mark.slow
 def test_fig1_uses_sweep_column(tmp_path):
     b = bench_table()
     b["sweep"] = ["n"] * 4 + ["d"] * 3 + ["k"] * 3 + ["n"] * 4 + ["d"] * 3 + ["k"] * 3
     _assert_written(fig1_cost(b, tmp_path / "cost"))
 
 
+@pytest.mark.slow
 def test_fit_cost_one_fit_per_method(tmp_path):
     b = pd.concat([bench_table().assign(method="act"),
                    bench_table().assign(method="swarm", median_s=lambda d: d["median_s"] * 3)])
@@ -147,6 +152,7 @@ def _capture(monkeypatch):
     return drawn
 
 
+@pytest.mark.slow
 def test_zero_shot_draws_main_baselines_and_the_computed_packing_floor(tables, tmp_path,
                                                                         monkeypatch, study):
     from swarmscale.analysis.packing import packing_floor

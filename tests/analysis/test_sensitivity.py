@@ -36,6 +36,7 @@ def test_only_paper_claims_on_the_reference_are_rerun():
     assert not {"h1_dgql_vs_greedy", "h2_dgql_vs_mlp", "i_receptive_field_limits_scaling"} & ids
 
 
+@pytest.mark.slow
 def test_planted_change_is_found_and_an_identical_variant_changes_nothing(tables):
     out = verdict_sensitivity(CLAIMS, tables, {"g": ["dgql", "flat", "same"]})
     assert list(out.columns) == SENSITIVITY_COLUMNS
@@ -51,6 +52,7 @@ def test_planted_change_is_found_and_an_identical_variant_changes_nothing(tables
     assert "``flat`` (3 seeds" in text and "b_distance_increases_with_n (go_to_position)" in text
 
 
+@pytest.mark.slow
 def test_reference_is_restricted_to_the_variant_seeds(tables):
     out = verdict_sensitivity(CLAIMS, tables, {"g": ["flat"]})
     e3 = out[out["claim_id"] == "e3_return_increases"].iloc[0]
@@ -73,6 +75,7 @@ def test_metrics_doc_lists_the_sensitivity_and_protocol_columns_in_order():
     assert _doc_columns("`protocol.parquet`") == SUMMARY_COLUMNS
 
 
+@pytest.mark.slow
 def test_a_variant_run_for_one_task_only_gets_rows_for_that_task(tables):
     def drop_gtp(df):
         return df[(df["variant"] != "flat") | (df["task"] == "obstacle_avoidance")]

@@ -253,6 +253,7 @@ def holm_statsmodels(p_values, alpha=0.05):
     return padj, reject
 
 
+@pytest.mark.slow
 def test_holm_matches_statsmodels():
     rng = np.random.default_rng(11)
     for m in (1, 2, 5, 17):

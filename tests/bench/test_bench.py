@@ -167,6 +167,7 @@ def test_summary_and_output(tiny_table, tmp_path):
     assert len(agg) == len(back) and list(agg.columns) == list(bench.COLUMNS)
 
 
+@pytest.mark.slow
 def test_cli_quick_runs_the_smoke_grid(tmp_path, capsys):
     out = tmp_path / "cost.parquet"
     assert main(["bench", "cost", "--quick", "--out", str(out), "--device", "cpu"]) == 0

@@ -53,6 +53,7 @@ def test_checkpoints_from_a_results_tree_are_named_when_missing(study, tmp_path)
         bench_eval.checkpoints(study, "obstacle_avoidance", "dgql", tmp_path, tmp_path)
 
 
+@pytest.mark.slow
 def test_run_and_report_print_the_ratio(study, tmp_path, capsys):
     res = bench_eval.run(study, [], [3, 5], rounds=1, policies=None, rss=lambda *a: 321.0)
     assert {(r["side"], r["n"]) for r in res["rows"]} == {

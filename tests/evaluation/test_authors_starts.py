@@ -123,6 +123,7 @@ def _batched_positions(tmp_path, task, n, steps, episodes, **model):
     return got, study.task_config(task, "dgql").for_evaluation()
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("task,n", [("go_to_position", 12), ("obstacle_avoidance", 10)])
 def test_the_batched_evaluation_is_the_authors_loop_step_for_step(tmp_path, task, n):
     """Two seeds in one VMAS batch (ForceSwarmEnv), the batched topk graph and the suite's

@@ -167,6 +167,7 @@ def test_episodes_are_paired_across_sizes(study, tmp_path):
     assert first == pytest.approx(expected, abs=1e-6)
 
 
+@pytest.mark.slow
 def test_several_sizes_in_one_call_equal_one_job_per_size(study, policy, tmp_path):
     outs = {(0, n): job_paths(tmp_path / "group" / str(n)) for n in (4, 6)}
     evaluate_group(study, "obstacle_avoidance", "dgql", outs, {0: policy})
@@ -196,6 +197,7 @@ def checkpoints(study, root, seeds=(0, 1, 2)):
     return paths
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("variant", ["dgql", "random", "greedy"])
 def test_seed_inside_a_stacked_job_equals_the_seed_alone(study, tmp_path, variant, monkeypatch):
     """The acceptance test of the seed-stacked evaluation: same rows, same files, bit for bit."""
@@ -248,6 +250,7 @@ def test_greedy_is_played_once_per_size_and_written_for_every_seed(study, tmp_pa
         assert (meta[0]["seed"], meta[1]["seed"]) == (0, 7)
 
 
+@pytest.mark.slow
 def test_variants_of_a_task_share_one_batch_and_write_what_each_alone_writes(
         study, tmp_path, monkeypatch):
     """evaluate_task: dgql, greedy and random of a task in one VMAS batch per size."""
@@ -280,6 +283,7 @@ def test_variants_of_a_task_share_one_batch_and_write_what_each_alone_writes(
                     pd.read_parquet(mine).equals(pd.read_parquet(theirs)), (v, s, n, mine.name)
 
 
+@pytest.mark.slow
 def test_a_variant_with_its_own_task_gets_its_own_batch(paper_config, tmp_path, monkeypatch):
     """Variants whose evaluation tasks differ cannot share a VMAS world; sizes may differ too."""
     from swarmscale.evaluation import evaluate
@@ -335,6 +339,7 @@ def test_job_paths_are_the_dag_file_names(study, tmp_path):
     assert names == ["episodes.parquet", "positions.parquet", "trajectories.mcap"]
 
 
+@pytest.mark.slow
 def test_evaluation_episode_length_and_variant_task(study, tmp_path, paper_config):
     """eval_max_steps shortens test episodes; a variant is evaluated in its own task."""
     cfg = paper_config()
@@ -398,6 +403,7 @@ def test_split_batches_near_equal_and_a_deterministic_baseline_whole():
     assert split_batches([], 4) == []
 
 
+@pytest.mark.slow
 def test_batch_blocks_moves_no_value(study, tmp_path, monkeypatch):
     """A job played in batches of at most 2 blocks writes what one batch writes, byte for byte."""
     import dataclasses

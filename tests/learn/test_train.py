@@ -101,6 +101,7 @@ def _train(tmp_path, name, run):
                  progress=False)
 
 
+@pytest.mark.slow
 def test_same_seed_same_curve_and_checkpoint(tmp_path):
     run = tiny_run(episodes=5)
     out = _train(tmp_path, "a", run)
@@ -196,6 +197,7 @@ def _stored_actions(trainer, index):
     return ring.data["actions"][index, order]
 
 
+@pytest.mark.slow
 def test_a_seed_alone_equals_the_same_seed_among_eight(tmp_path):
     """Seed 3 trained alone and inside seeds 0..7: same actions, same curve rows (eager)."""
     over = dict(episodes=20, validate_every=4)
@@ -276,6 +278,7 @@ def _target_rows(trainer, monkeypatch):
     return rows
 
 
+@pytest.mark.slow
 def test_scale_aware_target_forward_takes_one_batch_at_a_time(monkeypatch):
     # each call of learn() spreads its 2 x 3 batches over the stored sizes at random; a forward
     # of all of a size's rows would give inductor a new shape per (N, batches of N)
@@ -289,6 +292,7 @@ def test_scale_aware_target_forward_takes_one_batch_at_a_time(monkeypatch):
     assert len(rows) == trainer.grad_steps  # one forward per gradient step
 
 
+@pytest.mark.slow
 def test_one_size_target_forward_covers_every_batch_of_a_step(monkeypatch):
     run = tiny_run(episodes=6, num_envs=2, updates_per_step=3, batch_size=8, learning_starts=8,
                    target_update=6)
@@ -307,6 +311,7 @@ def test_target_forward_in_batches_is_bitwise_one_forward():
     assert torch.equal(trainer._target_q(obs, nbr), whole)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("task", ["go_to_position", "obstacle_avoidance"])
 def test_force_env_is_bit_identical_to_swarm_env(task):
     """The lean VMAS step equals vmas.Environment.step, contacts and obstacle included."""

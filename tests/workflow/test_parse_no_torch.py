@@ -37,6 +37,7 @@ def test_the_scan_finds_the_imports():
     assert any("swarmscale.config" in ln for ln in lines), lines
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("extra", [[], ["config/smoke.yaml"], ["config/authors_protocol.yaml"],
                                    ["config/published_policies.yaml"]])
 def test_dag_parse_imports_no_torch(extra):

@@ -5,6 +5,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 ROOT = Path(__file__).resolve().parents[2]
 
 
@@ -19,6 +21,7 @@ def test_edges_reads_a_small_graph():
     assert edges(text) == {("train", "all")}
 
 
+@pytest.mark.slow
 def test_readme_rule_graph_is_the_workflow_s():
     block = re.search(r"```mermaid\n(.*?)```", (ROOT / "README.md").read_text(), re.S)
     assert block, "README: the mermaid rule graph is missing"
