@@ -1,10 +1,13 @@
 # The decisive profile at smoke size (tests): layered after the decisive and smoke configs,
 #   snakemake --cores 2 --configfile config/decisive.yaml config/smoke.yaml config/decisive_smoke.yaml
 # so the profile's three main variants, its ablation group of main variants, the nested
-# study and the short MCAP files run in minutes. The compiled learning step is the smoke
-# run's to test; here training runs eager.
+# study and the short MCAP files run in minutes, on one task. The compiled learning step
+# is the smoke run's to test; here training runs eager.
 
 results: results/decisive_smoke
+
+study:
+  tasks: [go_to_position]  # one task: the profile's wiring is the same for both
 
 train:
   compile: false           # eager: the smoke run covers the compiled path

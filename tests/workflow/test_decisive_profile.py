@@ -1,6 +1,6 @@
 """The decisive profile: planned at full size, and run end to end at smoke size through the
 claims (three main variants at the same seeds, their ablation group, the nested study, short
-MCAP files)."""
+MCAP files), on Go-to-Position only (config/decisive_smoke.yaml)."""
 
 from __future__ import annotations
 
@@ -57,7 +57,8 @@ def test_smoke_sized_profile_runs_through_the_claims(wf):
     rows = claims[claims.role == "claim"]
     assert rows.verdict_nested.notna().all()  # the nested study's verdict on every claim row
     assert claims[claims.role != "claim"].verdict_nested.isna().all()
-    h2 = rows[rows.claim_id == "h2_dgql_vs_mlp"]
+    h2 = rows[(rows.claim_id == "h2_dgql_vs_mlp") & (rows.task == "go_to_position")]
+    assert len(h2) == 1
     assert (h2.verdict != "not tested").all() and (h2.n_units_reference == 2).all()
     comp = pd.read_parquet(res / "stats/ablation/group=decisive/comparisons.parquet")
     assert set(comp.variant) == {"mlp", "sum"}

@@ -73,7 +73,7 @@ def _copy_workflow(dest: Path) -> Path:
 
 def _run(workdir: Path, *extra: str) -> subprocess.CompletedProcess[str]:
     return subprocess.run(
-        [*SNAKEMAKE, *BASE_ARGS, *extra],
+        [*SNAKEMAKE, *extra, *BASE_ARGS],  # --configfile takes every argument after it
         cwd=workdir,
         capture_output=True,
         text=True,
@@ -137,7 +137,7 @@ def _kill_during_train(workdir: Path, *targets: str) -> tuple[dict[str, str], fl
     log_path = workdir / "killed-run.log"
     with log_path.open("w") as log_file:
         proc = subprocess.Popen(
-            [*SNAKEMAKE, *BASE_ARGS, *targets],
+            [*SNAKEMAKE, *targets, *BASE_ARGS],
             cwd=workdir,
             stdout=log_file,
             stderr=subprocess.STDOUT,
