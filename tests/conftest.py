@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import copy
 import os
+import re
 import shutil
 import signal
 import subprocess
@@ -42,7 +43,8 @@ import _smoke
 import pytest
 from _smoke import COPY_IGNORE, ROOT, SMOKE, TIMEOUT, copy_workflow
 
-__all__ = ["COPY_IGNORE", "ROOT", "SMOKE", "TIMEOUT", "copy_run", "copy_workflow", "snakemake"]
+__all__ = ["COPY_IGNORE", "ROOT", "SMOKE", "TIMEOUT", "copy_run", "copy_workflow", "planned_jobs",
+           "snakemake"]
 
 SNAKEMAKE = [sys.executable, "-m", "snakemake"]
 # Every snakemake the suite starts (and the background smoke build) finds the stand-in
@@ -76,6 +78,16 @@ def snakemake(workdir: Path, *args: str, check: bool = True) -> subprocess.Compl
     if check and proc.returncode != 0:
         pytest.fail(f"snakemake {' '.join(args)} failed:\n{(proc.stdout + proc.stderr)[-6000:]}")
     return proc
+
+
+def planned_jobs(proc: subprocess.CompletedProcess) -> dict[str, int]:
+    """Job counts per rule from the table a Snakemake dry run prints."""
+    counts = {}
+    for line in (proc.stdout + proc.stderr).splitlines():
+        m = re.match(r"^(\w+)\s+(\d+)$", line.strip())
+        if m and m.group(1) not in ("total", "job"):
+            counts[m.group(1)] = int(m.group(2))
+    return counts
 
 
 def _shared_dir(config: pytest.Config) -> Path:

@@ -4,12 +4,10 @@ MCAP files), on Go-to-Position only (config/decisive_smoke.yaml)."""
 
 from __future__ import annotations
 
-import re
-
 import pandas as pd
 import pytest
 
-from conftest import copy_workflow, snakemake
+from conftest import copy_workflow, planned_jobs, snakemake
 
 pytestmark = pytest.mark.e2e
 
@@ -17,14 +15,6 @@ PROFILE = ["--configfile", "config/decisive.yaml"]
 SMOKE = ["--configfile", "config/decisive.yaml", "config/smoke.yaml", "config/decisive_smoke.yaml"]
 RESULTS = "results/decisive_smoke"
 
-
-def _planned(proc) -> dict[str, int]:
-    counts = {}
-    for line in (proc.stdout + proc.stderr).splitlines():
-        m = re.match(r"^(\w+)\s+(\d+)$", line.strip())
-        if m and m.group(1) not in ("total", "job"):
-            counts[m.group(1)] = int(m.group(2))
-    return counts
 
 
 @pytest.fixture(scope="module")
@@ -34,7 +24,7 @@ def wf(tmp_path_factory):
 
 def test_the_profile_plans_three_variants_at_sixteen_seeds(wf):
     proc = snakemake(wf, "-n", "--cores", "2", *PROFILE)
-    counts = _planned(proc)
+    counts = planned_jobs(proc)
     assert counts["train"] == 2 * 3  # (task, variant) jobs of 16 seeds each
     assert counts["evaluate_main"] == 2  # every variant, seed and baseline of a task in one
     assert counts["ablation_group"] == 1 and counts["stats_claims"] == 1

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import re
 from pathlib import Path
 
 import pandas as pd
@@ -10,21 +9,12 @@ import pyarrow.parquet as pq
 import pytest
 from mcap.reader import make_reader
 
-from conftest import SMOKE, copy_workflow, snakemake
+from conftest import SMOKE, copy_workflow, planned_jobs, snakemake
 from swarmscale.config import load_config, validate_config
 
 pytestmark = pytest.mark.e2e
 ROOT = Path(__file__).resolve().parents[2]
 
-
-def _planned(proc) -> dict[str, int]:
-    """Job counts per rule from the table a dry run prints."""
-    counts = {}
-    for line in (proc.stdout + proc.stderr).splitlines():
-        m = re.match(r"^(\w+)\s+(\d+)$", line.strip())
-        if m and m.group(1) not in ("total", "job"):
-            counts[m.group(1)] = int(m.group(2))
-    return counts
 
 
 @pytest.fixture(scope="module")
@@ -35,7 +25,7 @@ def dry_copy(tmp_path_factory) -> Path:
 def test_paper_dry_run_lists_every_variant(dry_copy):
     proc = snakemake(dry_copy, "-n", "--cores", "2")
     study = validate_config(load_config([ROOT / "config/config.yaml"]))
-    counts = _planned(proc)
+    counts = planned_jobs(proc)
     # three ablation variants change only the obstacle task and are not run for the other
     pairs = [(t, v) for t in study.tasks for v in study.ablation_variants if study.applies(t, v)]
     assert len(pairs) == 22 * 2 - 3
@@ -52,7 +42,7 @@ def test_paper_dry_run_lists_every_variant(dry_copy):
 
 
 def test_smoke_dry_run(dry_copy):
-    counts = _planned(snakemake(dry_copy, "-n", *SMOKE))
+    counts = planned_jobs(snakemake(dry_copy, "-n", *SMOKE))
     assert counts["train"] == 2 and counts["train_ablation"] == 2  # dgql, k3; two tasks
 
 

@@ -4,13 +4,12 @@ layout, a missing file named at parse time, and a smoke-sized run through the cl
 from __future__ import annotations
 
 import json
-import re
 
 import pandas as pd
 import pytest
 from _authors import write_authors_dir
 
-from conftest import copy_workflow, snakemake
+from conftest import copy_workflow, planned_jobs, snakemake
 
 pytestmark = pytest.mark.e2e
 
@@ -18,14 +17,6 @@ PROFILE = ["--configfile", "config/published_policies.yaml"]
 SMOKE = ["--configfile", "config/published_policies.yaml", "config/published_smoke.yaml"]
 RESULTS = "results/published_policies"
 
-
-def _planned(proc) -> dict[str, int]:
-    counts = {}
-    for line in (proc.stdout + proc.stderr).splitlines():
-        m = re.match(r"^(\w+)\s+(\d+)$", line.strip())
-        if m and m.group(1) not in ("total", "job"):
-            counts[m.group(1)] = int(m.group(2))
-    return counts
 
 
 @pytest.fixture(scope="module")
@@ -41,7 +32,7 @@ def _imports(models):
 
 def test_the_profile_plans_imports_instead_of_training(work):
     wf, models = work
-    counts = _planned(snakemake(wf, "-n", "--cores", "2", *PROFILE, *_imports(models)))
+    counts = planned_jobs(snakemake(wf, "-n", "--cores", "2", *PROFILE, *_imports(models)))
     assert counts["import_policy"] == 2  # one job per task, all 10 seeds
     assert not {"train", "train_ablation", "train_seed"} & set(counts)
     assert counts["evaluate_main"] == 2  # one job per task: dgql, random and greedy
