@@ -3,20 +3,18 @@
 # weak choice?". Merged on top of config/config.yaml like the other profiles:
 #   snakemake --cores 2 --workflow-profile workflow/profiles/default --configfile config/decisive.yaml
 #
-# Seeds, from the power analysis of the paper study (8 seeds, 32 episodes, at 41a4460:
-# claims.parquet's seeds_needed, power 0.8 at each claim's stated min_effect, alpha / m):
-#   e3 (return rises, Obstacle Avoidance) 16; e2 (onset ~800) 28; f (wider berth) 34;
-#   e34 (effective learning, OA) 51; e5 (variability shrinks) 58; e4 (loss falls) ~100;
-#   e1 (onset ~100) 106. Rows that no number of seeds decides at 32 episodes (the
-#   episode and shared per-N parts of the variance alone are too large): b, d, g1 and the
-#   per-N rows a1 / a2 at 0.1 m (decided already: their effects are 1.3-2.6 m) and h1.
-# Budget: the whole profile in 60 minutes of the 2-core machine. Measured (docs/PERFORMANCE.md,
-# "The decisive profile"): three variants x 16 seeds take 70 min 53 s, 7450 CPU-s, of which
-# the six 16-seed trainings are 6180 (888-1228 CPU-s each); 60 minutes would hold at about 12
-# seeds (estimate). The profile keeps 16, past the budget, because the power analysis asks
-# for them (e3 on Obstacle Avoidance: 16) and the measured run shows what they decide; the
-# rows still undecided say in claims.parquet (undecided_why) how many seeds or episodes
-# they would need.
+# Seeds, from the power analysis (claims.parquet's seeds_needed: power 0.8 at each claim's
+# stated min_effect, alpha / m, at the per-seed variance of the last decisive run, 16 seeds at
+# 902e0d9): e3 (return rises) 7 on both tasks; e4 (loss falls, Go-to-Position) 7;
+# e34 (effective learning) 9 / 20; f (wider berth) 16; e2 (onset ~800) 18; g2 20; e5 21;
+# e4 (Obstacle Avoidance) 63; e1 89; h1 / h2 (DGQL vs greedy / vs mlp) 130-347; b, g1 123-569.
+# Budget: the whole profile in 60 minutes of the 2-core machine (issue 24). The six trainings
+# are 83 % of its CPU and cost about linearly in seeds: 16 seeds took 70 min 53 s (7450
+# CPU-s; docs/PERFORMANCE.md, "The decisive profile"), which no scheduling brings under 60
+# minutes (62 minutes of CPU on two cores). The budget caps the seeds at 12: every row whose
+# power analysis asks for at most 12 seeds (e3, e4 Go-to-Position, e34 Go-to-Position) keeps
+# its power; f, e34 Obstacle Avoidance, e2, e5 and g2 (16-21) need more than the budget buys,
+# and claims.parquet's undecided_why says so per row.
 #
 # The paper study is nested inside: seeds 0-7 and the first 32 episodes are exactly the
 # paper study's (same training seeds, same episode seeds), and claims.parquet gives each
@@ -25,7 +23,7 @@
 results: results/decisive  # its own outputs, beside the paper study's
 
 study:
-  seeds: [0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15]  # 16 per variant (above)
+  seeds: [0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11]  # 12 per variant: the budget's cap (above)
   variants: [dgql, mlp, sum]  # the paper policy, no communication, and the best message-passing
                               # variant of the last full run (sum), all at the same seeds
 

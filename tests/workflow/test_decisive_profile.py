@@ -22,16 +22,16 @@ def wf(tmp_path_factory):
     return copy_workflow(tmp_path_factory.mktemp("decisive") / "wf")
 
 
-def test_the_profile_plans_three_variants_at_sixteen_seeds(wf):
+def test_the_profile_plans_three_variants_at_twelve_seeds(wf):
     proc = snakemake(wf, "-n", "--cores", "2", *PROFILE)
     counts = planned_jobs(proc)
-    assert counts["train"] == 2 * 3  # (task, variant) jobs of 16 seeds each
+    assert counts["train"] == 2 * 3  # (task, variant) jobs of 12 seeds each
     assert counts["evaluate_main"] == 2  # every variant, seed and baseline of a task in one
     assert counts["ablation_group"] == 1 and counts["stats_claims"] == 1
     assert "train_ablation" not in counts  # the group's variants are the main ones
     text = proc.stdout + proc.stderr
-    assert "variant=sum/seed=15/policy.pt" in text and "variant=mlp/seed=15/policy.pt" in text
-    assert "seed=16" not in text
+    assert "variant=sum/seed=11/policy.pt" in text and "variant=mlp/seed=11/policy.pt" in text
+    assert "seed=12" not in text
 
 
 def test_smoke_sized_profile_runs_through_the_claims(wf):
