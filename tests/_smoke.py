@@ -132,5 +132,37 @@ def build(shared: Path, session: str) -> None:
     _write_state(shared, session=session, status="ok", pid=os.getpid(), error="")
 
 
+def await_built(shared: Path, watched: int, poll: float = 1.0) -> int:
+    """Wait until the smoke run in ``shared`` is built, whatever session builds it.
+
+    For ``.ci/run``, which starts the Slurm check as soon as the test session's
+    smoke run (its local reference) exists, beside the rest of the tests.
+
+    Args:
+        shared: The directory of ``SWARMSCALE_SMOKE_DIR``.
+        watched: The pid of the test session: if it ends before the run is
+            built, there will be none.
+
+    Returns:
+        0 once the run is built; 1 if it failed, or the session ended without it.
+    """
+    import psutil
+
+    while True:
+        state = read_state(shared)
+        if state is not None and state["status"] == "ok":
+            return 0
+        if state is not None and state["status"] == "failed":
+            print(f"the smoke run in {shared} failed:\n{state['error']}", file=sys.stderr)
+            return 1
+        if not psutil.pid_exists(watched):
+            print(f"the test session (pid {watched}) ended without a smoke run in {shared}",
+                  file=sys.stderr)
+            return 1
+        time.sleep(poll)
+
+
 if __name__ == "__main__":
+    if sys.argv[1] == "--await":  # python tests/_smoke.py --await DIR PID
+        sys.exit(await_built(Path(sys.argv[2]), int(sys.argv[3])))
     build(Path(sys.argv[1]), sys.argv[2])

@@ -6,8 +6,12 @@ range here is [10, 10] instead of the paper's [5, 15]: the rule, its adapter and
 compiled scale-aware learner are the same, but each drawn N costs inductor
 compilations of its own (about three graphs per size, tens of seconds on a cold
 cache), so one size keeps the test at the cost of one compile, and its N is the smoke
-study's N_train. Drawing N from a wider range, per seed and per episode, is the unit
-tests' (``tests/learn/test_train.py``, ``n_agents_range=(3, 5)`` and ``(3, 6)``).
+study's N_train. Its k is the smoke ablation ``k3``'s and it waits for the session's smoke
+run (``smoke_run``, not read): three of its four graphs (acting, gradient step, validation)
+are then the smoke run's ``k3`` graphs, loaded from inductor's cache instead of compiled
+again (the per-batch target forward of the scale-aware learner is its own). Drawing N from
+a wider range, per seed and per episode, is the unit tests' (``tests/learn/test_train.py``,
+``n_agents_range=(3, 5)`` and ``(3, 6)``).
 """
 
 import pandas as pd
@@ -19,7 +23,7 @@ pytestmark = pytest.mark.e2e
 
 SCALE = """
 variants:
-  scale_aware: {n_agents_range: [10, 10]}
+  scale_aware: {n_agents_range: [10, 10], k: 3}
 ablations:
   seeds: [1]
   groups: {scale: [dgql, scale_aware]}
@@ -27,7 +31,7 @@ ablations:
 """
 
 
-def test_train_seed_writes_one_seed_s_policy_and_curve(tmp_path):
+def test_train_seed_writes_one_seed_s_policy_and_curve(tmp_path, smoke_run):
     work = copy_workflow(tmp_path / "wf")
     (work / "scale.yaml").write_text(SCALE)
     target = "results/train/task=go_to_position/variant=scale_aware/seed=1"
