@@ -503,6 +503,12 @@ def test_every_verdict_word_is_reachable_by_a_planted_table(planted):
     for t in (steep, same, opp, flat, two):
         seen |= set(t.loc[t["role"] == "claim", "verdict"])
     assert seen == set(claims.VERDICTS)
+    # an undecided crowding control says so, apart from the claim test's own seeds_needed
+    rows = pd.concat([summary.reset_index(), steep, same, opp, flat, two])
+    geometry = rows[(rows["role"] == "claim") & (rows["verdict"] == "geometry not ruled out")]
+    assert len(geometry) and geometry["undecided_why"].str.startswith(
+        "geometry, not the claim's own test (DGQL - greedy: neither different nor equivalent"
+    ).all()
 
 
 @pytest.mark.slow

@@ -28,6 +28,9 @@ def test_lock_pins_everything_exactly_and_no_cuda():
 
 
 def test_ci_runs_the_readme_test_command():
-    ci = (ROOT / ".ci" / "run").read_text()
+    """.ci/run runs the README's test command as a command of its own (in the background
+    beside the Slurm check: ``make test &``), not some variant of it."""
+    ci = [ln.strip() for ln in (ROOT / ".ci" / "run").read_text().splitlines()]
     readme = (ROOT / "README.md").read_text()
-    assert "make test\n" in ci and "make test" in readme
+    assert "make test " in readme  # the Tests section's command
+    assert [ln for ln in ci if ln in ("make test", "make test &")] == ["make test &"]

@@ -603,10 +603,18 @@ def _undecided_why(rec: Mapping[str, Any], difference: Mapping[str, Any] | None,
         rows = [r for r in (difference, equivalence) if r is not None and "p_adjusted" in r]
         if not rows:
             return "the crowding control could not run"
+        # the row's own seeds_needed is its claim test's; what is undecided is the control's
+        return (f"geometry, not the claim's own test (DGQL - greedy: neither different nor "
+                f"equivalent within the margin): {_why_from(rows, have, rec.get('table'))}")
+    return _why_from(rows, have, rec.get("table"))
+
+
+def _why_from(rows: Sequence[Mapping[str, Any]], have: Any, table: str | None) -> str:
+    """Too few seeds, the design, or the effect, from the power plans of ``rows``."""
     needs = [r.get("seeds_needed") for r in rows]
     if any(n is None or pd.isna(n) for n in needs):
         more = [r.get("seeds_needed_4x_episodes") for r in rows]
-        if rec.get("table") == "eval" and all(m is not None and not pd.isna(m) for m in more):
+        if table == "eval" and all(m is not None and not pd.isna(m) for m in more):
             return (f"the evaluation episodes, not the seeds: no number of seeds reaches power "
                     f"0.8 at the stated effect with these episodes; with 4x the episodes about "
                     f"{max(int(m) for m in more)} seeds would")
