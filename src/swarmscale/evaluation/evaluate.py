@@ -552,8 +552,8 @@ def split_batches(chosen: Sequence[tuple[str, list[int]]], batch_blocks: int
     target = -(-total // n_batches)  # near-equal: no batch above this, none above the cap
     batches: list[list[tuple[str, list[int]]]] = [[]]
     room = target
-    for v, ss, blocks in units:
-        if blocks == 1 and len(ss) > 1:  # a deterministic baseline: one block, all seeds
+    for v, ss, _ in units:
+        if v in DETERMINISTIC_BASELINES:  # one block, all its seeds: never cut
             if room == 0:
                 batches.append([])
                 room = target
