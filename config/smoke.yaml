@@ -12,7 +12,8 @@ train:
   num_envs: 4              # four in parallel
   target_update: 20        # so the target network is updated within the run
   validate_every: 8        # validate twice
-  validation_episodes: 2   # two validation episodes per round
+  validation_episodes: 4   # four per round: as many as num_envs, so validation runs the
+                           # acting forward's compiled graph instead of compiling its own
 
 evaluate:
   n_agents: [10, 15, 20, 25]  # N_train and three zero-shot sizes (a trend needs three)
