@@ -7,6 +7,9 @@ The expensive things of the suite are built once per session and shared:
   outputs takes the fixture; a test that must *change* a run (kill and resume,
   a corrupted file) takes it too and works on ``copy_run(smoke_run, tmp_path /
   "run")``, never on the shared directory itself.
+- ``smoke_graphs``: for a test that compiles the smoke run's graphs (same model,
+  same shapes): it waits for the session's smoke run, if the session builds one,
+  so inductor loads them from its on-disk cache instead of compiling them again.
 - ``paper_config``: ``config/config.yaml`` read once.
 
 The smoke run is built in the background (``tests/_smoke.py``): as soon as
@@ -54,6 +57,8 @@ NO_SLURM_CONTROLLER = Path(__file__).parent / "no_slurm_controller"
 os.environ["PATH"] = f"{NO_SLURM_CONTROLLER}{os.pathsep}{os.environ.get('PATH', '')}"
 #: The fixture whose users wait for the shared smoke run.
 SMOKE_FIXTURE = "smoke_run"
+#: The fixture whose users compile the smoke run's graphs: after it, if the session builds it.
+GRAPHS_FIXTURE = "smoke_graphs"
 # One id per test session, the same in every xdist worker of it.
 SESSION = os.environ.get("PYTEST_XDIST_TESTRUNUID") or uuid.uuid4().hex
 # The build this process started, if it did (it waits for it before it exits).
@@ -111,13 +116,17 @@ def _uses_smoke_run(item: pytest.Item) -> bool:
     return SMOKE_FIXTURE in getattr(item, "fixturenames", ())
 
 
+def _waits_for_smoke_run(item: pytest.Item) -> bool:
+    return _uses_smoke_run(item) or GRAPHS_FIXTURE in getattr(item, "fixturenames", ())
+
+
 @pytest.hookimpl(trylast=True)  # after -m/-k deselection: only what will run counts
 def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
     """Start the smoke run if a selected test needs it; under xdist, long tests first."""
     if os.environ.get("PYTEST_XDIST_WORKER"):
 
         def rank(item: pytest.Item) -> int:
-            if _uses_smoke_run(item):
+            if _waits_for_smoke_run(item):
                 return 3  # last: by then the background build is done
             if item.get_closest_marker("e2e"):
                 return 0
@@ -156,6 +165,25 @@ def smoke_run(pytestconfig: pytest.Config) -> Path:
         return _smoke.wait(shared, SESSION)
     except _smoke.SmokeRunError as err:
         pytest.fail(str(err))
+
+
+@pytest.fixture(scope="session")
+def smoke_graphs(pytestconfig: pytest.Config) -> None:
+    """Wait for the session's smoke run, if it builds one, so its compiled graphs are on disk.
+
+    For a test that compiles a learning step or forward of the same shapes and
+    model as the smoke run's (inductor's FX graph cache then loads them instead
+    of compiling them again). Unlike ``smoke_run`` it starts no build: alone, or
+    in a session without smoke-run users, the test compiles its own graphs. A
+    failed build only costs the test its cache hits.
+    """
+    shared = _shared_dir(pytestconfig)
+    state = _smoke.read_state(shared)
+    if state is not None and state["session"] == SESSION:
+        try:
+            _smoke.wait(shared, SESSION)
+        except _smoke.SmokeRunError:
+            pass  # the users of smoke_run report it
 
 
 @pytest.fixture(scope="session")

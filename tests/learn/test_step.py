@@ -63,15 +63,18 @@ def _reference_run(cfg, seed, steps, clip, uniforms):
     return torch.stack(losses), flatten_parameters(net)
 
 
-def _learner_run(cfg, seed, steps, clip, compile=False, uniform_seed=5):
+def _learner_run(cfg, seed, steps, clip, compile=False, uniform_seed=5, b=6, n=7,
+                 compact=True):
+    """``compact``: indices as the replay stores them (int16, int8), else as it samples them."""
     net = GraphQNetwork(cfg)
     learner = SeedLearner(net, init_parameters(net, seed).unsqueeze(0), lr=1e-3,
                           grad_clip=clip, compile=compile)
-    obs, nbr, actions, y = _batches(steps)
+    obs, nbr, actions, y = _batches(steps, b=b, n=n, k=cfg.k)
+    if compact:
+        nbr, actions = nbr.to(torch.int16), actions.to(torch.int8)
     gen = torch.Generator().manual_seed(uniform_seed)
     uniforms = learner.draw_uniforms(steps, *obs.shape[1:3], [gen])
-    losses = [learner.step(obs[s, None], nbr[s, None].to(torch.int16),
-                           actions[s, None].to(torch.int8), y[s, None],
+    losses = [learner.step(obs[s, None], nbr[s, None], actions[s, None], y[s, None],
                            None if uniforms is None else [u[s] for u in uniforms])[0]
               for s in range(steps)]
     return torch.stack(losses), learner, uniforms
@@ -161,16 +164,13 @@ def test_uniforms_only_with_dropout_and_per_seed():
         learner.step(obs, nbr, actions, y, [torch.rand(1, 6, 7, 32)])
 
 
-@pytest.mark.slow
-@pytest.mark.parametrize(("aggregator", "layers"),
-                         [(a, 1) for a in COMPILED] + [("gat", 3)])
-def test_compiled_step_stays_close_to_eager_and_is_deterministic(aggregator, layers):
-    """Inductor's graph: the eager maths up to float rounding over 40 steps, same on rerun."""
-    cfg = _cfg(aggregator, layers)
+def _compiled_against_eager(cfg, clip, b=6, n=7, q_b=6, compact=True):
+    """40 steps eager, compiled, compiled again: losses, weights and a Q forward of each."""
     runs = []
     for compile_ in (False, True, True):
-        losses, learner, _ = _learner_run(cfg, seed=2, steps=40, clip=1.0, compile=compile_)
-        obs, nbr, _, _ = _batches(1)
+        losses, learner, _ = _learner_run(cfg, seed=2, steps=40, clip=clip, compile=compile_,
+                                          b=b, n=n, compact=compact)
+        obs, nbr, _, _ = _batches(1, b=q_b, n=n, k=cfg.k)
         q = learner.q_values(learner.online, obs, nbr)
         runs.append((losses, learner.online.clone(), q))
     (l_e, p_e, q_e), (l_c, p_c, q_c), (l_c2, p_c2, q_c2) = runs
@@ -178,6 +178,32 @@ def test_compiled_step_stays_close_to_eager_and_is_deterministic(aggregator, lay
     torch.testing.assert_close(p_c, p_e, atol=1e-5, rtol=1e-4)
     torch.testing.assert_close(q_c, q_e, atol=1e-5, rtol=1e-4)
     assert torch.equal(l_c, l_c2) and torch.equal(p_c, p_c2) and torch.equal(q_c, q_c2)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(("aggregator", "layers"),
+                         [(a, 1) for a in COMPILED if a != "gat"] + [("gat", 3)])
+def test_compiled_step_stays_close_to_eager_and_is_deterministic(aggregator, layers):
+    """Inductor's graph: the eager maths up to float rounding over 40 steps, same on rerun.
+
+    With gradient clipping and dropout 0.2 (both paths of the step). One-layer GAT,
+    the paper's model, is the next test's, at the paper's settings.
+    """
+    _compiled_against_eager(_cfg(aggregator, layers), clip=1.0)
+
+
+@pytest.mark.slow
+def test_the_paper_model_s_compiled_step_stays_close_to_eager(smoke_graphs):
+    """As above for the graphs the smoke run's k = 3 ablation compiles and trains with.
+
+    The paper's model and learning step (one GAT layer, dropout 0.1, no clipping) at
+    k = 3, on its shapes and index dtypes: batches of 32 swarms of N = 10 as the
+    replay samples them (int64), the acting forward of 4 episodes. Inductor loads
+    both graphs from its cache when the session has built the smoke run
+    (``smoke_graphs``), so the check costs no compilation of its own.
+    """
+    _compiled_against_eager(_cfg("gat", 1, dropout=0.1), clip=None, b=32, n=10, q_b=4,
+                            compact=False)
 
 
 def test_paper_config_and_every_aggregator_take_the_compiled_path(paper_config):

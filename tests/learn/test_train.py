@@ -341,8 +341,13 @@ def test_force_env_is_bit_identical_to_swarm_env(task):
 
 
 @pytest.mark.slow
-def test_go_to_position_learns(tmp_path, paper_config):
-    """~200 episodes (faster epsilon decay, else paper settings): greedy beats random."""
+def test_go_to_position_learns(tmp_path, paper_config, smoke_graphs):
+    """100 episodes (faster epsilon decay, else paper settings): greedy beats random.
+
+    At the smoke run's k3 shapes (k = 3, 4 episodes in parallel, 4 validation
+    episodes): its four compiled graphs are the smoke ablation's, loaded from
+    inductor's cache when the session has built the smoke run.
+    """
     from swarmscale.config import validate_config
     from swarmscale.policy.execute import DecentralisedPolicy
     from swarmscale.sim.env import SwarmEnv
@@ -350,11 +355,13 @@ def test_go_to_position_learns(tmp_path, paper_config):
 
     study = validate_config(paper_config())
     run = study.run("go_to_position", "dgql", 0)
-    run = dataclasses.replace(run, train=dataclasses.replace(
-        run.train, episodes=200, eps_decay=0.01))
+    run = dataclasses.replace(
+        run, model=dataclasses.replace(run.model, k=3),
+        train=dataclasses.replace(run.train, episodes=100, eps_decay=0.02, num_envs=4,
+                                  validation_episodes=4))
     out = train(run, tmp_path / "policy.pt", tmp_path / "curve.parquet", progress=False)
     # its time is a benchmark's (swarmscale bench train), not an assertion's
-    assert out["episodes"] == 200 and len(pd.read_parquet(tmp_path / "curve.parquet")) == 200
+    assert out["episodes"] == 100 and len(pd.read_parquet(tmp_path / "curve.parquet")) == 100
     model, _, _ = load_policy(tmp_path / "policy.pt", task="go_to_position")
     policy = DecentralisedPolicy(model)
     seeds = [2_000_000 + e for e in range(16)]  # start states no run has seen
@@ -427,8 +434,10 @@ def test_authors_network_and_graph_train(tmp_path, compile_):
                       d_thresh=1.0, train_spawn_std=0.0)
     model = ModelConfig(head_layers=1, dropout=0.0, activation="tanh", self_loops=False,
                         train_graph="complete", test_graph="authors", n_obs=7)
+    # one validation episode, as many as episodes in parallel: compiled, validation runs the
+    # acting forward's graph (three graphs to compile, not four)
     train_cfg = TrainConfig(episodes=4, n_agents=5, num_envs=1, validate_every=2,
-                            validation_episodes=2, target_update=5, compile=compile_,
+                            validation_episodes=1, target_update=5, compile=compile_,
                             target_update_unit="env_steps", checkpoint="final", grad_clip=1.0)
     out = _train(tmp_path, "authors", RunConfig(task, model, train_cfg, "dgql", 0))
     assert out["grad_steps"] > 0 and math.isfinite(out["val_return"])
