@@ -11,6 +11,8 @@ study:
 
 train:
   compile: false           # eager: the smoke run covers the compiled path
+  episodes: 8              # half the smoke's: what runs here is the profile's wiring
+  validate_every: 4        # still validated twice
 
 evaluate:
   mcap_episodes: 2         # of the smoke's 4 episodes
