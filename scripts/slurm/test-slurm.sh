@@ -8,11 +8,17 @@
 #                     fault run alone is compared with the local run.
 #   --tables-only     build only results/tables/{train,eval}.parquet (and what
 #                     they need) instead of the whole smoke DAG, in every run.
-#   --quick           both of the above: what fits CI's time budget.
+#   --quick           both of the above: what fits CI's time budget. With
+#                     --reference, the fault run (step 4) also starts from a copy
+#                     of the reference run that has forgotten one job, the first
+#                     task's first main variant (its training of every seed, its
+#                     task's evaluation, every aggregate: the kill-and-resume
+#                     test's cut), so Slurm trains, evaluates and aggregates that
+#                     instead of the whole study again.
 #   --reference DIR   skip the local run (step 2) and compare with the tables
 #                     of an earlier local run of the same config in DIR (a
-#                     workflow directory with results/tables/), e.g. the
-#                     checkout after `make smoke`.
+#                     workflow directory with results/tables/ and Snakemake's
+#                     .snakemake/metadata), e.g. the checkout after `make smoke`.
 #
 #   1. scripts/slurm/cluster.sh up (installs slurm-wlm + munge when missing).
 #   2. Local reference:  snakemake --workflow-profile workflow/profiles/default
@@ -55,6 +61,7 @@ SLURM_PROFILE=workflow/profiles/slurm
 LOCAL_PROFILE=workflow/profiles/default
 KEEP_CLUSTER=0
 SKIP_CLEAN=0
+FROM_REFERENCE=0
 TARGETS=()
 REFERENCE=""
 FAULT_PID=""
@@ -73,6 +80,7 @@ while (($#)); do
         --tables-only) TARGETS=(results/tables/train.parquet results/tables/eval.parquet) ;;
         --quick)
             SKIP_CLEAN=1
+            FROM_REFERENCE=1
             TARGETS=(results/tables/train.parquet results/tables/eval.parquet)
             ;;
         -h | --help)
@@ -235,9 +243,42 @@ if ((!SKIP_CLEAN)); then
     compare_tables "$LOCAL_DIR" "$WORK/slurm" slurm
 fi
 
+# forget_job DIR: make the copy of a finished run in DIR one that has not yet run the first
+# task's first main variant (see --quick); prints that job.
+forget_job() {
+    PYTHONPATH="$1/src${PYTHONPATH:+:$PYTHONPATH}" python - "$1" "$CONFIGFILE" <<'PY'
+import shutil
+import sys
+from pathlib import Path
+
+from swarmscale.config import load_config, validate_config
+
+run, configfile = Path(sys.argv[1]), sys.argv[2]
+study = validate_config(load_config([run / "config/config.yaml", run / configfile]))
+job = f"task={study.tasks[0]}/variant={study.variants[0]}"
+for stage in ("train", "eval"):  # its evaluation, so that its task's evaluation runs again
+    folder = run / "results" / stage / job
+    if not folder.is_dir():
+        sys.exit(f"the reference run has no results/{stage}/{job}")
+    shutil.rmtree(folder)
+for entry in (run / "results").iterdir():  # every aggregate: built from all the jobs
+    if entry.name not in ("train", "eval", "bench", "logs", "benchmarks"):
+        shutil.rmtree(entry) if entry.is_dir() else entry.unlink()
+print(job)
+PY
+}
+
 # 4. Fault run: scancel one running train job (one (task, variant): all its seeds), rerun
 log "fault run in $WORK/fault"
 copy_workflow "$WORK/fault"
+if ((FROM_REFERENCE)) && [[ -n "$REFERENCE" ]]; then
+    # the reference's outputs (times kept) and Snakemake's records of them, less one job
+    cp -a "$REFERENCE/results" "$WORK/fault/results"
+    mkdir -p "$WORK/fault/.snakemake"
+    cp -a "$REFERENCE/.snakemake/metadata" "$WORK/fault/.snakemake/metadata"
+    forgotten="$(forget_job "$WORK/fault")" || die "could not forget a job of the reference"
+    log "fault run starts from the reference run less $forgotten (its training and evaluation)"
+fi
 FAULT_ARGS=("${SLURM_ARGS[@]}" --retries 0)
 t=$SECONDS
 run_snakemake "$WORK/fault" "$WORK/fault-1.log" "${FAULT_ARGS[@]}" &
