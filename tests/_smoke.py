@@ -132,6 +132,40 @@ def build(shared: Path, session: str) -> None:
     _write_state(shared, session=session, status="ok", pid=os.getpid(), error="")
 
 
+# What the train and evaluate jobs of one (task, variant) write; every other entry of
+# results/ is built from all of them (tables, statistics, figures, manifest, archive).
+PER_JOB = ("train", "eval", "bench", "logs", "benchmarks")
+
+
+def forget_job(run: Path, configfile: str = "config/smoke.yaml") -> str:
+    """Make the copy of a finished run at ``run`` one that has not yet run one of its jobs.
+
+    The job is the first task's first main variant: its training of every seed and its
+    evaluation go, and so does everything built from all jobs. Deleting the training
+    alone would not do: Snakemake does not rerun a job whose consumers are all present.
+    The kill-and-resume test and the quick Slurm check (``--forget``) resume from here.
+
+    Returns:
+        The job, ``task=<task>/variant=<variant>``.
+
+    Raises:
+        FileNotFoundError: The run has no training or evaluation of that job.
+    """
+    from swarmscale.config import load_config, validate_config
+
+    study = validate_config(load_config([run / "config/config.yaml", run / configfile]))
+    job = f"task={study.tasks[0]}/variant={study.variants[0]}"
+    for stage in ("train", "eval"):  # its evaluation, so that its task's evaluation reruns
+        folder = run / "results" / stage / job
+        if not folder.is_dir():
+            raise FileNotFoundError(f"the run {run} has no results/{stage}/{job}")
+        shutil.rmtree(folder)
+    for entry in (run / "results").iterdir():
+        if entry.name not in PER_JOB:
+            shutil.rmtree(entry) if entry.is_dir() else entry.unlink()
+    return job
+
+
 def await_built(shared: Path, watched: int, poll: float = 1.0) -> int:
     """Wait until the smoke run in ``shared`` is built, whatever session builds it.
 
@@ -165,4 +199,7 @@ def await_built(shared: Path, watched: int, poll: float = 1.0) -> int:
 if __name__ == "__main__":
     if sys.argv[1] == "--await":  # python tests/_smoke.py --await DIR PID
         sys.exit(await_built(Path(sys.argv[2]), int(sys.argv[3])))
+    if sys.argv[1] == "--forget":  # python tests/_smoke.py --forget RUN CONFIGFILE
+        print(forget_job(Path(sys.argv[2]), sys.argv[3]))
+        sys.exit(0)
     build(Path(sys.argv[1]), sys.argv[2])

@@ -243,31 +243,6 @@ if ((!SKIP_CLEAN)); then
     compare_tables "$LOCAL_DIR" "$WORK/slurm" slurm
 fi
 
-# forget_job DIR: make the copy of a finished run in DIR one that has not yet run the first
-# task's first main variant (see --quick); prints that job.
-forget_job() {
-    PYTHONPATH="$1/src${PYTHONPATH:+:$PYTHONPATH}" python - "$1" "$CONFIGFILE" <<'PY'
-import shutil
-import sys
-from pathlib import Path
-
-from swarmscale.config import load_config, validate_config
-
-run, configfile = Path(sys.argv[1]), sys.argv[2]
-study = validate_config(load_config([run / "config/config.yaml", run / configfile]))
-job = f"task={study.tasks[0]}/variant={study.variants[0]}"
-for stage in ("train", "eval"):  # its evaluation, so that its task's evaluation runs again
-    folder = run / "results" / stage / job
-    if not folder.is_dir():
-        sys.exit(f"the reference run has no results/{stage}/{job}")
-    shutil.rmtree(folder)
-for entry in (run / "results").iterdir():  # every aggregate: built from all the jobs
-    if entry.name not in ("train", "eval", "bench", "logs", "benchmarks"):
-        shutil.rmtree(entry) if entry.is_dir() else entry.unlink()
-print(job)
-PY
-}
-
 # 4. Fault run: scancel one running train job (one (task, variant): all its seeds), rerun
 log "fault run in $WORK/fault"
 copy_workflow "$WORK/fault"
@@ -276,7 +251,10 @@ if ((FROM_REFERENCE)) && [[ -n "$REFERENCE" ]]; then
     cp -a "$REFERENCE/results" "$WORK/fault/results"
     mkdir -p "$WORK/fault/.snakemake"
     cp -a "$REFERENCE/.snakemake/metadata" "$WORK/fault/.snakemake/metadata"
-    forgotten="$(forget_job "$WORK/fault")" || die "could not forget a job of the reference"
+    # the kill-and-resume test's cut (tests/_smoke.py forget_job), from the snapshot's copy
+    forgotten="$(cd "$WORK/fault" && PYTHONPATH="$WORK/fault/src${PYTHONPATH:+:$PYTHONPATH}" \
+        python tests/_smoke.py --forget "$WORK/fault" "$CONFIGFILE")" \
+        || die "could not forget a job of the reference"
     log "fault run starts from the reference run less $forgotten (its training and evaluation)"
 fi
 FAULT_ARGS=("${SLURM_ARGS[@]}" --retries 0)

@@ -31,6 +31,7 @@ from pathlib import Path
 
 import psutil
 import pytest
+from _smoke import forget_job
 
 from conftest import ROOT, copy_run
 from swarmscale.compare import tables_equal
@@ -177,33 +178,10 @@ def _train_outputs(job: dict[str, str]) -> list[str]:
     return [p.strip() for p in job.get("output", "").split(",") if p.strip()]
 
 
-# What the train and evaluate jobs of one (task, variant) write; every other entry of
-# results/ is built from all of them (tables, statistics, figures, manifest, archive).
-PER_JOB = ("train", "eval", "bench", "logs", "benchmarks")
 # What the resumed copy of the shared run builds and compares: the tables of every train
 # and evaluate job. The statistics, figures and report built from them are the shared
 # run's to test; rebuilding them here would add a minute and check nothing new.
 TABLES = ("results/tables/train.parquet", "results/tables/eval.parquet")
-
-
-def _forget_one_train_job(run: Path) -> str:
-    """Make ``run`` a run that has not yet trained one job; that job's output folder.
-
-    Deletes the outputs of every seed of the first task's first main variant, its
-    evaluation and everything built from all jobs. Deleting the training alone
-    would not do: Snakemake does not rerun a job whose consumers are all present.
-    """
-    from swarmscale.config import load_config, validate_config
-
-    study = validate_config(load_config([run / "config/config.yaml", run / "config/smoke.yaml"]))
-    job = f"task={study.tasks[0]}/variant={study.variants[0]}"
-    for stage in ("train", "eval"):
-        assert (run / "results" / stage / job).is_dir(), f"the shared run has no {stage}/{job}"
-        shutil.rmtree(run / "results" / stage / job)
-    for entry in (run / "results").iterdir():
-        if entry.name not in PER_JOB:
-            shutil.rmtree(entry) if entry.is_dir() else entry.unlink()
-    return f"results/train/{job}"
 
 
 def test_kill_minus_nine_mid_train_then_resume_gives_identical_tables(
@@ -212,7 +190,7 @@ def test_kill_minus_nine_mid_train_then_resume_gives_identical_tables(
     _need_dag()
     if REPO == ROOT:  # the shared run, less one train job and the tables built from it
         killed = copy_run(smoke_run, tmp_path / "killed")
-        forgotten = _forget_one_train_job(killed)
+        forgotten = f"results/train/{forget_job(killed)}"
         targets = TABLES
     else:  # a stand-in DAG: all of it
         killed, forgotten, targets = _copy_workflow(tmp_path / "killed"), None, ()
