@@ -16,7 +16,6 @@ SMOKE = ["--configfile", "config/decisive.yaml", "config/smoke.yaml", "config/de
 RESULTS = "results/decisive_smoke"
 
 
-
 @pytest.fixture(scope="module")
 def wf(tmp_path_factory):
     return copy_workflow(tmp_path_factory.mktemp("decisive") / "wf")

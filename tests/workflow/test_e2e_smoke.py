@@ -16,7 +16,6 @@ pytestmark = pytest.mark.e2e
 ROOT = Path(__file__).resolve().parents[2]
 
 
-
 @pytest.fixture(scope="module")
 def dry_copy(tmp_path_factory) -> Path:
     return copy_workflow(tmp_path_factory.mktemp("dry") / "wf")

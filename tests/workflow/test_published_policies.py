@@ -18,7 +18,6 @@ SMOKE = ["--configfile", "config/published_policies.yaml", "config/published_smo
 RESULTS = "results/published_policies"
 
 
-
 @pytest.fixture(scope="module")
 def work(tmp_path_factory):
     root = tmp_path_factory.mktemp("published")

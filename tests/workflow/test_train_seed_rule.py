@@ -7,9 +7,10 @@ compiled scale-aware learner are the same, but each drawn N costs inductor
 compilations of its own (about three graphs per size, tens of seconds on a cold
 cache), so one size keeps the test at the cost of one compile, and its N is the smoke
 study's N_train. Its k is the smoke ablation ``k3``'s and it waits for the session's smoke
-run (``smoke_run``, not read): three of its four graphs (acting, gradient step, validation)
-are then the smoke run's ``k3`` graphs, loaded from inductor's cache instead of compiled
-again (the per-batch target forward of the scale-aware learner is its own). Drawing N from
+run when the session builds one (``smoke_graphs``): three of its four graphs (acting,
+gradient step, validation) are then the smoke run's ``k3`` graphs, loaded from inductor's
+cache instead of compiled again (the per-batch target forward of the scale-aware learner is
+its own). Drawing N from
 a wider range, per seed and per episode, is the unit tests' (``tests/learn/test_train.py``,
 ``n_agents_range=(3, 5)`` and ``(3, 6)``).
 """
@@ -31,7 +32,7 @@ ablations:
 """
 
 
-def test_train_seed_writes_one_seed_s_policy_and_curve(tmp_path, smoke_run):
+def test_train_seed_writes_one_seed_s_policy_and_curve(tmp_path, smoke_graphs):
     work = copy_workflow(tmp_path / "wf")
     (work / "scale.yaml").write_text(SCALE)
     target = "results/train/task=go_to_position/variant=scale_aware/seed=1"
